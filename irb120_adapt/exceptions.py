@@ -1,0 +1,115 @@
+"""Typed errors of the package.
+
+Every error derives from :class:`Irb120AdaptError`. Errors about a caller's
+input also derive from :class:`ValueError` (or :class:`LookupError` for an
+unknown name) so generic handlers keep working. Messages say what was
+expected and what came.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = [
+    "Irb120AdaptError",
+    "InvalidInput",
+    "InvalidRotation",
+    "InvalidParameter",
+    "NonPhysicalInertia",
+    "UnknownName",
+    "UnreachablePose",
+    "JointLimitViolation",
+    "SingularConfiguration",
+    "SimulationDiverged",
+]
+
+
+class Irb120AdaptError(Exception):
+    """Base of every error raised by irb120_adapt."""
+
+
+class InvalidInput(Irb120AdaptError, ValueError):
+    """An argument has the wrong shape, type or a non-finite value."""
+
+
+class InvalidRotation(InvalidInput):
+    """A rotation matrix is not orthonormal with determinant +1."""
+
+
+class InvalidParameter(InvalidInput):
+    """A parameter is outside its valid range (a gain, a bound, a step)."""
+
+
+class NonPhysicalInertia(InvalidInput):
+    """An inertia cannot belong to a real body (negative mass, violated
+    triangle inequality, indefinite pseudo-inertia)."""
+
+
+class UnknownName(Irb120AdaptError, LookupError):
+    """A name (robot, frame, parameter set, scenario) is not known.
+
+    Attributes:
+        name: The name that was asked for.
+        valid: The names that exist.
+    """
+
+    def __init__(self, kind: str, name: Any, valid: list[str] | tuple[str, ...]):
+        self.name = name
+        self.valid = tuple(valid)
+        super().__init__(f"unknown {kind} {name!r}; expected one of: {', '.join(self.valid)}")
+
+    def __str__(self) -> str:  # LookupError would quote the message
+        return str(self.args[0])
+
+
+class UnreachablePose(Irb120AdaptError, ValueError):
+    """A pose has no inverse-kinematics solution.
+
+    Attributes:
+        distance: How far outside the reachable set the pose lies [m]
+            (for the wrist centre), 0 if the position is reachable but no
+            solution exists for another reason.
+    """
+
+    def __init__(self, message: str, distance: float = 0.0):
+        super().__init__(message)
+        self.distance = float(distance)
+
+
+class JointLimitViolation(Irb120AdaptError, ValueError):
+    """A joint position, velocity or torque leaves its limit.
+
+    Attributes:
+        joint: Joint index (0-based).
+        value: The offending value (SI units).
+        time: Time at which it happened [s], or None.
+    """
+
+    def __init__(self, message: str, joint: int, value: float, time: float | None = None):
+        super().__init__(message)
+        self.joint = int(joint)
+        self.value = float(value)
+        self.time = None if time is None else float(time)
+
+
+class SingularConfiguration(Irb120AdaptError, ValueError):
+    """A configuration or path is too close to a kinematic singularity."""
+
+    def __init__(self, message: str, time: float | None = None, measure: float | None = None):
+        super().__init__(message)
+        self.time = time
+        self.measure = measure
+
+
+class SimulationDiverged(Irb120AdaptError, RuntimeError):
+    """A simulation reached a non-finite or runaway state.
+
+    Attributes:
+        time: Simulation time of the failure [s].
+        partial: The result recorded up to the failure (a SimResult), or None.
+    """
+
+    def __init__(self, message: str, time: float, partial: Any = None):
+        super().__init__(message)
+        self.time = float(time)
+        self.partial = partial

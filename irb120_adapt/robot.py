@@ -1,0 +1,313 @@
+"""The Robot value: a Pinocchio model with its frames, limits and D-H description.
+
+``load_irb120()`` builds it from ``urdf/irb120.urdf`` (generated from the
+thesis numbers by :mod:`irb120_adapt.description`); ``load_example_robot``
+loads an ``example-robot-data`` arm into the same type so every algorithm
+works on any arm. ``robot.with_payload(payload)`` returns a new Robot whose
+last link carries the exact composite inertia (Pinocchio inertia algebra).
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from . import thesis
+from ._validation import as_array, as_vector
+from .dh import DHChain
+from .exceptions import InvalidInput, NonPhysicalInertia, UnknownName
+
+__all__ = ["Payload", "Robot", "load_irb120", "load_example_robot", "EXAMPLE_ROBOTS"]
+
+
+def _frozen(x: npt.ArrayLike) -> np.ndarray:
+    arr = np.array(x, dtype=float)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Payload:
+    """A rigid payload fixed in the robot's payload frame.
+
+    Attributes:
+        mass: [kg], >= 0.
+        com: Centre of mass in the payload frame [m], shape (3,).
+        inertia: Rotational inertia about the centre of mass, payload-frame
+            axes [kg m^2], shape (3, 3), symmetric positive semi-definite and
+            satisfying the triangle inequality of its principal moments.
+    """
+
+    mass: float
+    com: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+
+    def __post_init__(self) -> None:
+        m = float(self.mass)
+        if not np.isfinite(m) or m < 0.0:
+            raise NonPhysicalInertia(f"payload mass must be finite and >= 0 kg, got {self.mass!r}")
+        object.__setattr__(self, "mass", m)
+        object.__setattr__(self, "com", _frozen(as_vector(self.com, 3, "payload com")))
+        I = as_array(self.inertia, (3, 3), "payload inertia")
+        if not np.allclose(I, I.T, atol=1e-12):
+            raise NonPhysicalInertia(f"payload inertia must be symmetric, got {I.tolist()}")
+        from .inertia import principal_moments_violation
+
+        problem = principal_moments_violation(I)
+        if problem:
+            raise NonPhysicalInertia(f"payload inertia is not physical: {problem}")
+        object.__setattr__(self, "inertia", _frozen(I))
+
+    @classmethod
+    def sphere(cls, mass: float, radius: float, center: npt.ArrayLike = (0.0, 0.0, 0.0)) -> Payload:
+        """A solid homogeneous sphere, inertia 2/5 m r^2 about its centre.
+
+        Args:
+            mass: [kg].
+            radius: [m], >= 0.
+            center: Centre in the payload frame [m].
+        """
+        r = float(radius)
+        if not np.isfinite(r) or r < 0.0:
+            raise NonPhysicalInertia(f"sphere radius must be finite and >= 0 m, got {radius!r}")
+        return cls(mass, np.asarray(center, dtype=float), 0.4 * float(mass) * r * r * np.eye(3))
+
+    @classmethod
+    def thesis(cls, name: str) -> Payload:
+        """A payload of the thesis's ch. 6 ("1.5kg" or "3kg"): a sphere at the D-H frame 6 origin."""
+        if name not in thesis.PAYLOADS:
+            raise UnknownName("thesis payload", name, list(thesis.PAYLOADS))
+        p = thesis.PAYLOADS[name]
+        return cls.sphere(p.mass, p.radius)
+
+    def to_inertia(self) -> pin.Inertia:
+        """The payload as a ``pin.Inertia`` in the payload frame."""
+        return pin.Inertia(self.mass, np.array(self.com), np.array(self.inertia))
+
+
+@dataclass(frozen=True, eq=False)
+class Robot:
+    """A serial arm: Pinocchio model and data, frames, limits, optional D-H chain.
+
+    Attributes:
+        name: Robot name.
+        model: ``pin.Model`` (do not mutate; use ``with_payload``).
+        data: ``pin.Data`` scratch space for ``model`` (not thread-safe).
+        tool_frame: Name of the tool frame (``tool0`` on the IRB120).
+        payload_frame: Name of the frame the payload is given in (``dh6``).
+        q_lower, q_upper: Position limits [rad], shape (nq,).
+        v_max: Velocity limits [rad/s], shape (nv,).
+        tau_max: Torque limits [N m], shape (nv,).
+        dh: D-H description (thesis-faithful code), or None.
+        payload: The payload added to the nominal model, or None.
+        visual_model: ``pin.GeometryModel`` of the visuals, or None.
+        urdf_path: The URDF loaded, or None if built in memory.
+        package_dirs: Folders that resolve ``package://`` URIs.
+    """
+
+    name: str
+    model: Any
+    data: Any
+    tool_frame: str
+    payload_frame: str
+    q_lower: np.ndarray
+    q_upper: np.ndarray
+    v_max: np.ndarray
+    tau_max: np.ndarray
+    dh: DHChain | None = None
+    payload: Payload | None = None
+    visual_model: Any = None
+    urdf_path: Path | None = None
+    package_dirs: tuple[str, ...] = ()
+
+    @property
+    def nq(self) -> int:
+        """Number of position coordinates."""
+        return int(self.model.nq)
+
+    @property
+    def nv(self) -> int:
+        """Number of velocity coordinates (= joints for a serial revolute arm)."""
+        return int(self.model.nv)
+
+    @property
+    def last_joint(self) -> int:
+        """Pinocchio index of the last joint (the link whose parameters are estimated)."""
+        return int(self.model.njoints - 1)
+
+    @property
+    def tool_frame_id(self) -> int:
+        """Pinocchio frame id of ``tool_frame``."""
+        return self.frame_id(self.tool_frame)
+
+    @property
+    def payload_frame_id(self) -> int:
+        """Pinocchio frame id of ``payload_frame``."""
+        return self.frame_id(self.payload_frame)
+
+    def frame_id(self, name: str) -> int:
+        """Pinocchio frame id of ``name``; UnknownName if the model has no such frame."""
+        if not self.model.existFrame(name):
+            raise UnknownName("frame", name, [f.name for f in self.model.frames])
+        return int(self.model.getFrameId(name))
+
+    def T_last_joint_frame(self, name: str) -> pin.SE3:
+        """Pose of frame ``name`` in the last joint's frame; the frame must move with the last link."""
+        fid = self.frame_id(name)
+        frame = self.model.frames[fid]
+        if frame.parentJoint != self.last_joint:
+            raise InvalidInput(
+                f"frame {name!r} is attached to joint {self.model.names[frame.parentJoint]!r}, "
+                f"expected a frame of the last link (joint {self.model.names[self.last_joint]!r})"
+            )
+        return pin.SE3(frame.placement)
+
+    def with_payload(self, payload: Payload, frame: str | None = None) -> Robot:
+        """A new Robot whose last link carries ``payload`` (given in ``frame``,
+        default ``payload_frame``). The nominal Robot is not changed.
+
+        The composite is exact: ``I_link + T_joint_frame.act(I_payload)``.
+        Payloads accumulate: ``payload`` is added to whatever the last link
+        already carries; ``.payload`` records the total in ``payload_frame``.
+        """
+        if not isinstance(payload, Payload):
+            raise InvalidInput(f"payload must be a Payload, got {type(payload).__name__}")
+        frame = frame or self.payload_frame
+        T = self.T_last_joint_frame(frame)
+        model = pin.Model(self.model)
+        j = self.last_joint
+        model.inertias[j] = model.inertias[j] + T.act(payload.to_inertia())
+        total = payload
+        if frame != self.payload_frame:
+            T_pf = self.T_last_joint_frame(self.payload_frame)
+            total = _payload_from_inertia(T_pf.actInv(T.act(payload.to_inertia())))
+        if self.payload is not None:
+            total = _payload_from_inertia(self.payload.to_inertia() + total.to_inertia())
+        return replace(self, model=model, data=model.createData(), payload=total)
+
+    def link_inertia(self, joint: int | None = None, frame: str | None = None) -> pin.Inertia:
+        """Inertia of the body of ``joint`` (default: last), expressed in ``frame``
+        (a frame of that body; default: the joint frame)."""
+        j = self.last_joint if joint is None else int(joint)
+        if not 1 <= j <= self.last_joint:
+            raise InvalidInput(f"joint must be in 1..{self.last_joint}, got {joint}")
+        I = self.model.inertias[j]
+        if frame is None:
+            return pin.Inertia(I)
+        return self.T_last_joint_frame(frame).actInv(I) if j == self.last_joint else pin.Inertia(I)
+
+    def random_configuration(self, rng: np.random.Generator, margin: float = 0.0) -> np.ndarray:
+        """A uniform random q within the limits shrunk by ``margin`` [rad] on each side."""
+        lo = self.q_lower + margin
+        hi = self.q_upper - margin
+        return rng.uniform(lo, hi)
+
+    def within_limits(self, q: npt.ArrayLike, tol: float = 1e-9) -> bool:
+        """True if q lies within the position limits (to ``tol`` rad)."""
+        qa = as_vector(q, self.nq, "q")
+        return bool(np.all(qa >= self.q_lower - tol) and np.all(qa <= self.q_upper + tol))
+
+
+def _payload_from_inertia(I: pin.Inertia) -> Payload:
+    return Payload(float(I.mass), np.array(I.lever), np.array(I.inertia))
+
+
+def _build(
+    name: str,
+    model: pin.Model,
+    visual_model: Any,
+    tool_frame: str,
+    payload_frame: str,
+    dh: DHChain | None,
+    urdf_path: Path | None,
+    package_dirs: tuple[str, ...],
+) -> Robot:
+    return Robot(
+        name=name,
+        model=model,
+        data=model.createData(),
+        tool_frame=tool_frame,
+        payload_frame=payload_frame,
+        q_lower=_frozen(model.lowerPositionLimit),
+        q_upper=_frozen(model.upperPositionLimit),
+        v_max=_frozen(model.velocityLimit),
+        tau_max=_frozen(model.effortLimit),
+        dh=dh,
+        visual_model=visual_model,
+        urdf_path=urdf_path,
+        package_dirs=package_dirs,
+    )
+
+
+def load_irb120(urdf_path: Path | str | None = None) -> Robot:
+    """The ABB IRB120 with the thesis inertias (Table 1.1) and limits (Tables 1.2, 5.3).
+
+    Args:
+        urdf_path: URDF to load; default the committed ``urdf/irb120.urdf``,
+            or the same description generated in memory when the package is
+            installed without it.
+
+    Gravity is set to eq. 3.8's 9.8062 m/s^2 along -z.
+    """
+    from .description import IRB120_DH, URDF_PATH, irb120_urdf_string
+
+    path = Path(urdf_path) if urdf_path is not None else URDF_PATH
+    if path.is_file():
+        model = pin.buildModelFromUrdf(str(path))
+        visual = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.VISUAL)
+    elif urdf_path is not None:
+        raise InvalidInput(f"URDF file {str(path)!r} does not exist")
+    else:
+        xml = irb120_urdf_string()
+        model = pin.buildModelFromXML(xml)
+        visual = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.VISUAL)
+        path = None  # type: ignore[assignment]
+    model.gravity.linear = np.array([0.0, 0.0, -thesis.GRAVITY])
+    return _build("irb120", model, visual, "tool0", "dh6", IRB120_DH, path, ())
+
+
+#: example-robot-data arms: URDF (under robots/), tool frame, joints to lock.
+EXAMPLE_ROBOTS: dict[str, tuple[str, str, tuple[str, ...]]] = {
+    "ur3": ("ur_description/urdf/ur3_robot.urdf", "tool0", ()),
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", "tool0", ()),
+    "ur10": ("ur_description/urdf/ur10_robot.urdf", "tool0", ()),
+    "panda": ("panda_description/urdf/panda.urdf", "panda_hand_tcp", ("panda_finger_joint1", "panda_finger_joint2")),
+    "xarm7": ("xarm_description/urdf/xarm7.urdf", "link7", ()),
+}
+
+
+def _example_robot_data_share() -> Path:
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError as exc:  # pragma: no cover
+        raise UnknownName("installed package", "example-robot-data", ["pip install example-robot-data"]) from exc
+    return Path(str(dist.locate_file("cmeel.prefix/share")))
+
+
+def load_example_robot(name: str) -> Robot:
+    """Load an arm from ``example-robot-data`` (6.x data) into a Robot.
+
+    Args:
+        name: One of :data:`EXAMPLE_ROBOTS` (``ur5``, ``panda``, ...). Gripper
+            fingers are locked at zero so the arm is a plain serial chain.
+
+    The payload frame is the tool frame. Gravity is Pinocchio's default.
+    """
+    if name not in EXAMPLE_ROBOTS:
+        raise UnknownName("robot", name, sorted(EXAMPLE_ROBOTS) + ["irb120"])
+    rel, tool, lock = EXAMPLE_ROBOTS[name]
+    share = _example_robot_data_share()
+    path = share / "example-robot-data" / "robots" / rel
+    if not path.is_file():  # pragma: no cover - depends on the installed data
+        raise UnknownName("robot file", str(path), ["an example-robot-data 6.x installation"])
+    model, _, visual = pin.buildModelsFromUrdf(str(path), package_dirs=[str(share)])
+    if lock:
+        ids = [model.getJointId(j) for j in lock]
+        model, visual = pin.buildReducedModel(model, visual, ids, pin.neutral(model))
+    return _build(name, model, visual, tool, tool, None, path, (str(share),))
