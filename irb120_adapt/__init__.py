@@ -16,7 +16,8 @@ from .exceptions import (
     UnreachablePose,
 )
 from .inertia import LinkInertiaReport, check_inertias
-from .robot import EXAMPLE_ROBOTS, Payload, Robot, load_example_robot, load_irb120
+from .payload import Payload, PayloadComparison, composite_vs_thesis
+from .robot import EXAMPLE_ROBOTS, Robot, load_example_robot, load_irb120
 
 __version__ = "0.1.0"
 
@@ -38,6 +39,8 @@ __all__ = [
     "check_inertias",
     "EXAMPLE_ROBOTS",
     "Payload",
+    "PayloadComparison",
+    "composite_vs_thesis",
     "Robot",
     "load_example_robot",
     "load_irb120",

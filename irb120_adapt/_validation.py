@@ -30,7 +30,7 @@ def as_array(x: npt.ArrayLike, shape: tuple[int | None, ...], name: str) -> np.n
         arr = np.asarray(x, dtype=float)
     except (TypeError, ValueError) as exc:
         raise InvalidInput(f"{name} must be a numeric array of shape {_fmt(shape)}") from exc
-    if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape)):
+    if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape, strict=True)):
         raise InvalidInput(f"{name} must have shape {_fmt(shape)}, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise InvalidInput(f"{name} must be finite (no NaN or inf)")

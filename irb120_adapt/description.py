@@ -90,11 +90,11 @@ def _build_dh() -> DHChain:
     # D-H frame 0 sits on joint 2's height minus the thesis's d1 (0.29 - 0.124 = 0.166 m).
     T_base_dh0[2, 3] = ROS_JOINT_ORIGINS[1][2] - rows[0].d
     return DHChain(
-        a=[r.a for r in rows],
-        alpha=[math.radians(r.alpha_deg) for r in rows],
-        d=[r.d for r in rows],
-        theta_offset=[math.radians(r.theta_home_deg) for r in rows],
-        sign=[1.0, 1.0, 1.0, 1.0, -1.0, 1.0],
+        a=np.array([r.a for r in rows]),
+        alpha=np.radians([r.alpha_deg for r in rows]),
+        d=np.array([r.d for r in rows]),
+        theta_offset=np.radians([r.theta_home_deg for r in rows]),
+        sign=np.array([1.0, 1.0, 1.0, 1.0, -1.0, 1.0]),
         T_base_dh0=_round_exact(T_base_dh0),
         T_dhn_tool=_round_exact(_rz(math.pi)),
     )
@@ -151,7 +151,10 @@ _ROT_X = (math.pi / 2, 0.0, 0.0)  # cylinder axis z -> -y
 _ROT_Y = (0.0, math.pi / 2, 0.0)  # cylinder axis z -> x
 
 
-def _visuals(link: int) -> list[tuple[str, tuple[float, ...], tuple[float, float, float], tuple[float, float, float], tuple[float, ...]]]:
+_Primitive = tuple[str, tuple[float, ...], tuple[float, float, float], tuple[float, float, float], tuple[float, ...]]
+
+
+def _visuals(link: int) -> list[_Primitive]:
     """(shape, size, xyz, rpy, rgba) of the primitives of link ``link`` (0 = base)."""
     j = ROS_JOINT_ORIGINS
     shoulder_h = j[1][2]
@@ -205,7 +208,8 @@ def _link_visuals(link: int) -> list[U.Visual]:
         else:
             geom = U.Geometry(sphere=U.Sphere(radius=size[0]))
         name = "orange" if rgba == _ORANGE else "grey"
-        out.append(U.Visual(origin=_origin(xyz, rpy), geometry=geom, material=U.Material(name=name, color=U.Color(np.array(rgba)))))
+        material = U.Material(name=name, color=U.Color(np.array(rgba)))
+        out.append(U.Visual(origin=_origin(xyz, rpy), geometry=geom, material=material))
     return out
 
 
@@ -213,7 +217,9 @@ def irb120_urdf() -> U.Robot:
     """The IRB120 as a yourdfpy robot description, built from :mod:`irb120_adapt.thesis`."""
     inertias = link_inertias_in_urdf()
     links = [U.Link(name="base_link", visuals=_link_visuals(0))]
-    links += [U.Link(name=f"link_{i + 1}", inertial=_inertial(inertias[i]), visuals=_link_visuals(i + 1)) for i in range(6)]
+    links += [
+        U.Link(name=f"link_{i + 1}", inertial=_inertial(inertias[i]), visuals=_link_visuals(i + 1)) for i in range(6)
+    ]
     joints = []
     for i in range(6):
         lo, hi = (math.radians(x) for x in thesis.JOINT_RANGES_DEG[i])

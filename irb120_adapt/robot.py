@@ -10,7 +10,7 @@ last link carries the exact composite inertia (Pinocchio inertia algebra).
 from __future__ import annotations
 
 import importlib.metadata
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -19,76 +19,18 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from . import thesis
-from ._validation import as_array, as_vector
+from ._validation import as_vector
 from .dh import DHChain
-from .exceptions import InvalidInput, NonPhysicalInertia, UnknownName
+from .exceptions import InvalidInput, UnknownName
+from .payload import Payload
 
-__all__ = ["Payload", "Robot", "load_irb120", "load_example_robot", "EXAMPLE_ROBOTS"]
+__all__ = ["Robot", "load_irb120", "load_example_robot", "EXAMPLE_ROBOTS"]
 
 
 def _frozen(x: npt.ArrayLike) -> np.ndarray:
     arr = np.array(x, dtype=float)
     arr.setflags(write=False)
     return arr
-
-
-@dataclass(frozen=True, eq=False)
-class Payload:
-    """A rigid payload fixed in the robot's payload frame.
-
-    Attributes:
-        mass: [kg], >= 0.
-        com: Centre of mass in the payload frame [m], shape (3,).
-        inertia: Rotational inertia about the centre of mass, payload-frame
-            axes [kg m^2], shape (3, 3), symmetric positive semi-definite and
-            satisfying the triangle inequality of its principal moments.
-    """
-
-    mass: float
-    com: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
-
-    def __post_init__(self) -> None:
-        m = float(self.mass)
-        if not np.isfinite(m) or m < 0.0:
-            raise NonPhysicalInertia(f"payload mass must be finite and >= 0 kg, got {self.mass!r}")
-        object.__setattr__(self, "mass", m)
-        object.__setattr__(self, "com", _frozen(as_vector(self.com, 3, "payload com")))
-        I = as_array(self.inertia, (3, 3), "payload inertia")
-        if not np.allclose(I, I.T, atol=1e-12):
-            raise NonPhysicalInertia(f"payload inertia must be symmetric, got {I.tolist()}")
-        from .inertia import principal_moments_violation
-
-        problem = principal_moments_violation(I)
-        if problem:
-            raise NonPhysicalInertia(f"payload inertia is not physical: {problem}")
-        object.__setattr__(self, "inertia", _frozen(I))
-
-    @classmethod
-    def sphere(cls, mass: float, radius: float, center: npt.ArrayLike = (0.0, 0.0, 0.0)) -> Payload:
-        """A solid homogeneous sphere, inertia 2/5 m r^2 about its centre.
-
-        Args:
-            mass: [kg].
-            radius: [m], >= 0.
-            center: Centre in the payload frame [m].
-        """
-        r = float(radius)
-        if not np.isfinite(r) or r < 0.0:
-            raise NonPhysicalInertia(f"sphere radius must be finite and >= 0 m, got {radius!r}")
-        return cls(mass, np.asarray(center, dtype=float), 0.4 * float(mass) * r * r * np.eye(3))
-
-    @classmethod
-    def thesis(cls, name: str) -> Payload:
-        """A payload of the thesis's ch. 6 ("1.5kg" or "3kg"): a sphere at the D-H frame 6 origin."""
-        if name not in thesis.PAYLOADS:
-            raise UnknownName("thesis payload", name, list(thesis.PAYLOADS))
-        p = thesis.PAYLOADS[name]
-        return cls.sphere(p.mass, p.radius)
-
-    def to_inertia(self) -> pin.Inertia:
-        """The payload as a ``pin.Inertia`` in the payload frame."""
-        return pin.Inertia(self.mass, np.array(self.com), np.array(self.inertia))
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,6 +67,13 @@ class Robot:
     visual_model: Any = None
     urdf_path: Path | None = None
     package_dirs: tuple[str, ...] = ()
+
+    def __repr__(self) -> str:
+        payload = "none" if self.payload is None else f"{self.payload.mass:g} kg"
+        return (
+            f"Robot({self.name!r}, nq={self.nq}, tool_frame={self.tool_frame!r}, "
+            f"payload_frame={self.payload_frame!r}, payload={payload}, dh={'yes' if self.dh else 'no'})"
+        )
 
     @property
     def nq(self) -> int:
@@ -186,9 +135,9 @@ class Robot:
         total = payload
         if frame != self.payload_frame:
             T_pf = self.T_last_joint_frame(self.payload_frame)
-            total = _payload_from_inertia(T_pf.actInv(T.act(payload.to_inertia())))
+            total = Payload.from_inertia(T_pf.actInv(T.act(payload.to_inertia())))
         if self.payload is not None:
-            total = _payload_from_inertia(self.payload.to_inertia() + total.to_inertia())
+            total = Payload.from_inertia(self.payload.to_inertia() + total.to_inertia())
         return replace(self, model=model, data=model.createData(), payload=total)
 
     def link_inertia(self, joint: int | None = None, frame: str | None = None) -> pin.Inertia:
@@ -212,10 +161,6 @@ class Robot:
         """True if q lies within the position limits (to ``tol`` rad)."""
         qa = as_vector(q, self.nq, "q")
         return bool(np.all(qa >= self.q_lower - tol) and np.all(qa <= self.q_upper + tol))
-
-
-def _payload_from_inertia(I: pin.Inertia) -> Payload:
-    return Payload(float(I.mass), np.array(I.lever), np.array(I.inertia))
 
 
 def _build(

@@ -1,0 +1,134 @@
+"""Robot loading, payloads and the exact composite inertia."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from irb120_adapt import (
+    EXAMPLE_ROBOTS,
+    InvalidInput,
+    NonPhysicalInertia,
+    Payload,
+    UnknownName,
+    composite_vs_thesis,
+    load_example_robot,
+    thesis,
+)
+
+
+@pytest.mark.parametrize("name", sorted(EXAMPLE_ROBOTS))
+def test_example_robots_load_as_serial_arms(name):
+    r = load_example_robot(name)
+    assert r.nq == r.nv >= 6
+    assert r.model.existFrame(r.tool_frame)
+    assert np.all(r.q_lower < r.q_upper)
+    assert np.all(r.tau_max > 0)
+    assert r.dh is None
+
+
+def test_panda_fingers_are_locked():
+    r = load_example_robot("panda")
+    assert r.nq == 7 and "panda_finger_joint1" not in list(r.model.names)
+
+
+def test_unknown_robot_lists_the_valid_names():
+    with pytest.raises(UnknownName, match=r"unknown robot 'kuka'.*panda.*ur5"):
+        load_example_robot("kuka")
+
+
+def test_unknown_frame(irb120):
+    with pytest.raises(UnknownName, match="unknown frame 'gripper'"):
+        irb120.frame_id("gripper")
+
+
+def test_payload_frame_must_move_with_the_last_link(irb120):
+    with pytest.raises(InvalidInput, match="last link"):
+        irb120.with_payload(Payload.sphere(1.0, 0.05), frame="link_3")
+
+
+def _composite_by_hand(m1, c1, I1, m2, c2, I2):
+    """Parallel-axis composite of two bodies, written out without Pinocchio."""
+    m = m1 + m2
+    c = (m1 * c1 + m2 * c2) / m
+
+    def shift(mk, ck, Ik):
+        d = ck - c
+        return Ik + mk * (d @ d * np.eye(3) - np.outer(d, d))
+
+    return m, c, shift(m1, c1, I1) + shift(m2, c2, I2)
+
+
+def test_with_payload_is_the_exact_composite(irb120):
+    p = Payload(2.0, [0.01, -0.02, 0.03], np.diag([0.004, 0.005, 0.006]))
+    loaded = irb120.with_payload(p)
+    I6 = irb120.link_inertia(frame="dh6")
+    m, c, I = _composite_by_hand(I6.mass, I6.lever, I6.inertia, p.mass, p.com, p.inertia)
+    got = loaded.link_inertia(frame="dh6")
+    assert got.mass == pytest.approx(m)
+    np.testing.assert_allclose(got.lever, c, atol=1e-15)
+    np.testing.assert_allclose(got.inertia, I, atol=1e-15)
+    # The nominal robot is untouched, other links too.
+    assert irb120.model.inertias[6].mass == pytest.approx(thesis.LINK_INERTIALS[5].mass)
+    assert irb120.payload is None and loaded.payload.mass == 2.0
+    for j in range(1, 6):
+        assert loaded.model.inertias[j] == irb120.model.inertias[j]
+
+
+def test_payloads_accumulate(irb120):
+    a, b = Payload.sphere(1.0, 0.03), Payload.sphere(0.5, 0.02, center=[0.0, 0.0, 0.05])
+    both = irb120.with_payload(a).with_payload(b)
+    assert both.payload.mass == pytest.approx(1.5)
+    np.testing.assert_allclose(both.payload.com, [0, 0, 0.05 * 0.5 / 1.5], atol=1e-15)
+    np.testing.assert_allclose(
+        both.model.inertias[6].matrix(), irb120.with_payload(Payload.from_inertia(a.to_inertia() + b.to_inertia()))
+        .model.inertias[6].matrix(), atol=1e-15
+    )
+
+
+def test_thesis_payloads_exact_composite_against_the_digest(irb120):
+    """Digest section 6 (checked independently): COM moments (0.00731, 0.00608, 0.00203) for 1.5 kg and
+    (0.00984, 0.00861, 0.00368) for 3 kg; Table 6.2 printed (m, r6z) within their rounding."""
+    rows = {c.case: c for c in composite_vs_thesis(irb120)}
+    np.testing.assert_allclose(rows["1.5kg"].exact[1:4], [0.00731, 0.00608, 0.00203], atol=1e-5)
+    np.testing.assert_allclose(rows["3kg"].exact[1:4], [0.00984, 0.00861, 0.00368], atol=1e-5)
+    for case in ("none", "1.5kg", "3kg"):
+        row = rows[case]
+        assert row.exact[0] == pytest.approx(row.thesis[0], abs=5e-4)
+        assert row.exact[4] == pytest.approx(row.thesis[4], abs=5e-4)
+        # Table 6.2's Izz (about the sphere's axis through both centres) has no parallel-axis term.
+        assert row.exact[3] == pytest.approx(row.thesis[3], abs=5e-6)
+        assert row.off_axis_com < 1e-15 and row.max_product < 1e-15
+    # The 3 kg exact Ixx lies outside Table 5.4's bound.
+    assert rows["3kg"].exact[1] > thesis.PARAMETER_BOUNDS[1][1]
+
+
+def test_sphere_inertia():
+    p = Payload.sphere(3.0, 0.045)
+    np.testing.assert_allclose(p.inertia, 0.4 * 3.0 * 0.045**2 * np.eye(3))
+    assert isinstance(p.to_inertia(), pin.Inertia)
+
+
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        (dict(mass=-1.0), "mass must be finite and >= 0"),
+        (dict(mass=float("nan")), "mass must be finite"),
+        (dict(mass=1.0, inertia=np.diag([0.01, 0.001, 0.001])), "triangle inequality"),
+        (dict(mass=1.0, inertia=np.diag([-0.01, 0.02, 0.02])), "principal moments must be >= 0"),
+        (dict(mass=1.0, inertia=[[0.01, 0.001, 0], [0, 0.01, 0], [0, 0, 0.01]]), "symmetric"),
+    ],
+)
+def test_non_physical_payloads_are_refused(kwargs, words):
+    with pytest.raises(NonPhysicalInertia, match=words):
+        Payload(**kwargs)
+
+
+def test_payload_shapes_are_checked():
+    with pytest.raises(InvalidInput, match=r"payload com must have shape \(3,\)"):
+        Payload(1.0, com=[0.0, 0.0])
+    with pytest.raises(NonPhysicalInertia, match="radius"):
+        Payload.sphere(1.0, -0.1)
+    with pytest.raises(UnknownName, match="1.5kg"):
+        Payload.thesis("2kg")
