@@ -1,0 +1,472 @@
+"""Payload parameters of the last link and their joint-torque regressor (ch. 5.4, eq. 5.27-5.41).
+
+The torque is linear in each body's dynamic parameters
+``pi = [m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz]`` (mass,
+first moment, rotational inertia about the body frame origin; Pinocchio's
+``Inertia.toDynamicParameters`` order): ``tau = Y(q, qd, qdd) pi``
+(``pinocchio.computeJointTorqueRegressor``). A :class:`ParameterSet` picks
+the parameters of the last link that an adaptive controller estimates,
+expressed in a payload frame F fixed to the last link, in coordinates theta
+the torque is linear in:
+
+    tau(q, qd, qdd) = tau_known(q, qd, qdd) + W(q, qd, qdd) theta       (eq. 5.30's W)
+
+* ``"thesis5"``: the thesis's P = [m6, I6xx, I6yy, I6zz, r6z] (eq. 5.27;
+  moments about the centre of mass, axes of D-H frame 6, centre of mass on
+  the z axis, no products). The torque is not linear in P (r6z enters as
+  m6 r6z and m6 r6z^2), so the set uses
+  ``theta = [m6, m6 r6z, I6xx + m6 r6z^2, I6yy + m6 r6z^2, I6zz]`` (moments
+  about the frame origin), with exact maps :meth:`ParameterSet.from_physical`
+  and :meth:`ParameterSet.to_physical`.
+* ``"full10"``: all ten parameters of the last link in frame F (physical
+  coordinates: mass, centre of mass, inertia about the centre of mass).
+
+W is the last link's ten columns of Pinocchio's regressor times the exact
+linear map of the inertia transform from F to the joint frame
+(:func:`inertia_transform_matrix`), times the set's selection. The thesis
+instead built W numerically, "setting the parameter values zero and one"
+(text after eq. 5.30); :meth:`ParameterSet.finite_regressor` does that for
+comparison: exact for the parameters the torque is affine in (m6 and the
+moments), not for r6z.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from . import thesis
+from ._validation import as_vector
+from .dynamics import _fail, _finite, _ok
+from .exceptions import InvalidInput, InvalidParameter, NonPhysicalInertia, UnknownName
+
+__all__ = [
+    "PARAMETER_SETS",
+    "DYNAMIC_PARAMETER_NAMES",
+    "ParameterSet",
+    "parameter_set",
+    "inertia_transform_matrix",
+    "joint_torque_regressor",
+    "dynamic_parameters",
+]
+
+#: Names of the parameter sets :func:`parameter_set` knows.
+PARAMETER_SETS: tuple[str, ...] = ("thesis5", "full10")
+
+#: Pinocchio's dynamic parameters of one body, in order (moments about the frame origin).
+DYNAMIC_PARAMETER_NAMES: tuple[str, ...] = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+
+_SYM = ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2))  # order of the 6 inertia entries in pi
+_THESIS5_INDEX = (0, 3, 4, 6, 9)  # m, m c_z, I_xx, I_yy, I_zz about the origin of F
+
+
+def _skew(x: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
+
+
+def _sym_to_vec(S: np.ndarray) -> np.ndarray:
+    return np.array([S[i, j] for i, j in _SYM])
+
+
+def _vec_to_sym(s: np.ndarray) -> np.ndarray:
+    S = np.empty((3, 3))
+    for k, (i, j) in enumerate(_SYM):
+        S[i, j] = S[j, i] = s[k]
+    return S
+
+
+def _transform_parameters(T: pin.SE3, pi: np.ndarray) -> np.ndarray:
+    """pi of a body in frame B -> pi in frame A, for ``T`` the pose of B in A. Linear in pi.
+
+    ``m' = m``, ``h' = m p + R h``,
+    ``I'_O = R I_O R^T - m S(p)^2 - S(p) S(R h) - S(R h) S(p)`` (parallel axes with h = m c).
+    """
+    R, p = np.array(T.rotation), np.array(T.translation)
+    m, h, I_O = pi[0], pi[1:4], _vec_to_sym(pi[4:])
+    Rh = R @ h
+    Sp, SRh = _skew(p), _skew(Rh)
+    out = np.empty(10)
+    out[0] = m
+    out[1:4] = m * p + Rh
+    out[4:] = _sym_to_vec(R @ I_O @ R.T - m * Sp @ Sp - Sp @ SRh - SRh @ Sp)
+    return out
+
+
+def inertia_transform_matrix(T: pin.SE3) -> np.ndarray:
+    """The exact linear map of dynamic parameters under a change of frame, (10, 10).
+
+    ``(T.act(I)).toDynamicParameters() == inertia_transform_matrix(T) @ I.toDynamicParameters()``
+    for every inertia I given in the frame whose pose in the new frame is T.
+    Unlike going through ``pin.Inertia``, the map is defined for any vector,
+    also zero mass with a nonzero first moment (a regressor's unit columns).
+    """
+    return np.stack([_transform_parameters(T, e) for e in np.eye(10)], axis=1)
+
+
+def joint_torque_regressor(robot: Any, q: npt.ArrayLike, v: npt.ArrayLike, a: npt.ArrayLike) -> np.ndarray:
+    """Pinocchio's joint-torque regressor Y of all bodies, ``rnea(q, v, a) = Y @ dynamic_parameters(robot)``.
+
+    Returns:
+        Y, (nv, 10 * (njoints - 1)); columns 10 (j - 1) .. 10 j - 1 belong to joint j's body.
+    """
+    model = robot.model
+    nv = model.nv
+    if not (_ok(q, model.nq) and _finite(q) and _ok(v, nv) and _ok(a, nv)):
+        q, v, a = as_vector(q, model.nq, "q"), as_vector(v, nv, "v"), as_vector(a, nv, "a")
+    Y = pin.computeJointTorqueRegressor(model, robot.data, q, v, a)
+    return Y if _finite(Y) else _fail(Y, (("q", q), ("v", v), ("a", a)), "regressor")  # type: ignore[arg-type]
+
+
+def dynamic_parameters(robot: Any) -> np.ndarray:
+    """Dynamic parameters of all bodies in their joint frames (payload included), (10 * (njoints - 1),)."""
+    model = robot.model
+    return np.concatenate([model.inertias[j].toDynamicParameters() for j in range(1, model.njoints)])
+
+
+def _inertia_from_parameters(pi: np.ndarray) -> pin.Inertia:
+    """pin.Inertia from dynamic parameters; also for zero mass with zero first moment."""
+    m = pi[0]
+    if m > 0.0:
+        return pin.Inertia.FromDynamicParameters(pi)
+    if m == 0.0 and not np.any(pi[1:4]):
+        return pin.Inertia(0.0, np.zeros(3), _vec_to_sym(pi[4:]))
+    raise NonPhysicalInertia(
+        f"parameters are not those of a rigid body: mass {m:.6g} kg with first moment {pi[1:4].tolist()} kg m "
+        "(need mass > 0, or mass = 0 and first moment = 0)"
+    )
+
+
+def _physical_inertia(name: str, p: np.ndarray) -> pin.Inertia:
+    """Physical coordinates of a set -> pin.Inertia in the payload frame."""
+    if p[0] < 0.0:
+        raise NonPhysicalInertia(f"mass must be >= 0 kg, got {p[0]:.6g}")
+    if name == "thesis5":
+        return pin.Inertia(p[0], np.array([0.0, 0.0, p[4]]), np.diag(p[1:4]))
+    return pin.Inertia(p[0], np.array(p[1:4]), _vec_to_sym(p[4:]))
+
+
+@dataclass(frozen=True, eq=False)
+class ParameterSet:
+    """The estimated parameters of a robot's last link, in a payload frame F. Build with :func:`parameter_set`.
+
+    Exactness: ``tau = known_torque + regressor @ theta_of(r)`` holds to rounding
+    for any robot r with the same model whose last link differs from the
+    nominal one only in the set's parameters (any payload for ``full10``; a
+    payload with its centre of mass on the z axis of F and principal axes
+    along F for ``thesis5``, such as the thesis's spheres). The part of the
+    nominal last link the set cannot represent (none on the IRB120) stays in
+    ``known_torque``.
+
+    Attributes:
+        name: ``"thesis5"`` or ``"full10"``.
+        names: Names of the coordinates theta, (size,).
+        physical_names: Names of the physical coordinates p (``to_physical``), (size,).
+        frame: Name of the payload frame F.
+        size: Number of parameters.
+        theta_nominal: theta of the nominal robot the set was built from, (size,).
+    """
+
+    name: str
+    names: tuple[str, ...]
+    physical_names: tuple[str, ...]
+    frame: str
+    theta_nominal: np.ndarray
+    _robot: Any = field(repr=False)
+    _select: np.ndarray = field(repr=False)  # (10, size) B: pi_F = pi_fixed + B theta
+    _to_joint: np.ndarray = field(repr=False)  # (10, 10) A: pi_joint = A pi_F
+    _W_map: np.ndarray = field(repr=False)  # (10, size) A B
+    _pi_fixed_joint: np.ndarray = field(repr=False)  # (10,) A pi_fixed
+    _has_fixed: bool = field(repr=False)  # pi_fixed != 0
+    _nq_nv: tuple[int, int] = field(repr=False)
+    _cols: slice = field(repr=False)
+    _T_joint_frame: pin.SE3 = field(repr=False)  # pose of F in the last joint frame
+    _known: tuple[Any, Any] = field(repr=False)  # (model, data) without the last link's inertia
+    _est: tuple[Any, Any] = field(repr=False)  # (model, data) scratch for model_with
+
+    @property
+    def size(self) -> int:
+        """Number of parameters."""
+        return len(self.names)
+
+    # ---- checks ------------------------------------------------------------------
+
+    def _state(self, q: Any, v: Any, a: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        nq, nv = self._nq_nv
+        if _ok(q, nq) and _ok(v, nv) and _ok(a, nv) and _finite(q):
+            return q, v, a
+        return as_vector(q, nq, "q"), as_vector(v, nv, "v"), as_vector(a, nv, "a")
+
+    # ---- regressor ---------------------------------------------------------------
+
+    def regressor(self, q: npt.ArrayLike, v: npt.ArrayLike, a: npt.ArrayLike) -> np.ndarray:
+        """W(q, qd, qdd) of the set (eq. 5.30): ``tau = known_torque + W theta``, (nv, size).
+
+        Args:
+            q: Joint positions [rad], (nq,).
+            v: Joint velocities [rad/s], (nv,).
+            a: Joint accelerations [rad/s^2], (nv,).
+        """
+        q, v, a = self._state(q, v, a)
+        Y = pin.computeJointTorqueRegressor(self._robot.model, self._robot.data, q, v, a)
+        W = Y[:, self._cols].dot(self._W_map)
+        return W if _finite(W) else _fail(W, (("q", q), ("v", v), ("a", a)), "regressor")
+
+    def known_torque(self, q: npt.ArrayLike, v: npt.ArrayLike, a: npt.ArrayLike) -> np.ndarray:
+        """Torque of the robot without the set's part of the last link, (nv,) [N m].
+
+        When the set covers all of the nominal last link (always for ``full10``;
+        for ``thesis5`` on the IRB120) this is the robot with the last link's
+        inertia removed: one RNEA. Otherwise the remainder (not a rigid body by
+        itself) is added through its regressor columns.
+        """
+        q, v, a = self._state(q, v, a)
+        out = pin.rnea(*self._known, q, v, a)
+        if self._has_fixed:
+            Y = pin.computeJointTorqueRegressor(self._robot.model, self._robot.data, q, v, a)
+            out = out + Y[:, self._cols].dot(self._pi_fixed_joint)
+        return out if _finite(out) else _fail(out, (("q", q), ("v", v), ("a", a)), "torque")
+
+    # ---- coordinates -------------------------------------------------------------
+
+    def theta_of(self, robot: Any) -> np.ndarray:
+        """theta of ``robot``'s last link (payload included), in the set's coordinates, (size,).
+
+        Args:
+            robot: A Robot with the same model structure as the set's (for example
+                the nominal robot ``with_payload``). Components of its last link
+                that the set cannot represent are ignored (see the class docstring).
+        """
+        model = robot.model
+        if model.njoints != self._robot.model.njoints or model.nv != self._robot.model.nv:
+            raise InvalidInput(
+                f"robot {robot.name!r} has {model.njoints - 1} joints, the parameter set was built for "
+                f"{self._robot.model.njoints - 1} ({self._robot.name!r})"
+            )
+        T = robot.T_last_joint_frame(self.frame)
+        pi_F = T.actInv(model.inertias[robot.last_joint]).toDynamicParameters()
+        return self._select.T @ pi_F
+
+    def from_physical(self, p: npt.ArrayLike) -> np.ndarray:
+        """Physical parameters -> theta (exact).
+
+        thesis5: ``p = [m6, I6xx, I6yy, I6zz, r6z]`` [kg, kg m^2, kg m^2, kg m^2, m] (moments
+        about the centre of mass, axes of F) -> ``[m6, m6 r6z, I6xx + m6 r6z^2, I6yy + m6 r6z^2, I6zz]``.
+        full10: ``p = [m, c_x, c_y, c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz]`` (centre of mass in F,
+        inertia about it) -> Pinocchio's dynamic parameters in F.
+
+        Raises:
+            NonPhysicalInertia: negative mass.
+        """
+        pa = as_vector(p, self.size, "p")
+        return self._select.T @ _physical_inertia(self.name, pa).toDynamicParameters()
+
+    def to_physical(self, theta: npt.ArrayLike) -> np.ndarray:
+        """theta -> physical parameters (the inverse of :meth:`from_physical`).
+
+        Raises:
+            InvalidParameter: mass <= 0 (the centre of mass is undefined).
+        """
+        th = as_vector(theta, self.size, "theta")
+        m = th[0]
+        if m <= 0.0:
+            raise InvalidParameter(f"to_physical needs a mass > 0 kg to locate the centre of mass, got {m:.6g}")
+        if self.name == "thesis5":
+            rz = th[1] / m
+            return np.array([m, th[2] - m * rz * rz, th[3] - m * rz * rz, th[4], rz])
+        c = th[1:4] / m
+        I_C = _vec_to_sym(th[4:]) - m * (c @ c * np.eye(3) - np.outer(c, c))
+        return np.concatenate([[m], c, _sym_to_vec(I_C)])
+
+    def physical_jacobian(self, p: npt.ArrayLike) -> np.ndarray:
+        """d theta / d p at physical parameters p (exact, analytic), (size, size).
+
+        ``regressor(q, v, a) @ physical_jacobian(p)`` is the analytic derivative
+        of the torque with respect to the physical parameters, which the zero/one
+        :meth:`finite_regressor` approximates.
+        """
+        pa = as_vector(p, self.size, "p")
+        if self.name == "thesis5":
+            m, rz = pa[0], pa[4]
+            G = np.zeros((5, 5))
+            G[0, 0] = 1.0
+            G[1, 0], G[1, 4] = rz, m
+            G[2, 0], G[2, 1], G[2, 4] = rz * rz, 1.0, 2.0 * m * rz
+            G[3, 0], G[3, 2], G[3, 4] = rz * rz, 1.0, 2.0 * m * rz
+            G[4, 3] = 1.0
+            return G
+        m, c = pa[0], pa[1:4]
+        G = np.zeros((10, 10))
+        G[0, 0] = 1.0
+        G[1:4, 0] = c
+        G[1:4, 1:4] = m * np.eye(3)
+        G[4:, 0] = _sym_to_vec(c @ c * np.eye(3) - np.outer(c, c))
+        for k in range(3):
+            e = np.eye(3)[k]
+            G[4:, 1 + k] = m * _sym_to_vec(2.0 * c[k] * np.eye(3) - np.outer(e, c) - np.outer(c, e))
+        G[4:, 4:] = np.eye(6)
+        return G
+
+    # ---- the estimated model -----------------------------------------------------
+
+    def last_link_inertia(self, theta: npt.ArrayLike) -> pin.Inertia:
+        """The last link's inertia for parameters theta, in the last joint frame.
+
+        Raises:
+            NonPhysicalInertia: theta has mass < 0, or mass 0 with a nonzero first moment.
+        """
+        if type(theta) is np.ndarray and theta.shape == (len(self.names),):
+            pi = self._W_map.dot(theta)  # ndarray.dot: about 1 us faster than @ at this size
+            if _finite(pi):
+                return _inertia_from_parameters(pi + self._pi_fixed_joint if self._has_fixed else pi)
+        th = as_vector(theta, self.size, "theta")
+        return _inertia_from_parameters(self._pi_fixed_joint + self._W_map.dot(th))
+
+    def model_with(self, theta: npt.ArrayLike) -> tuple[Any, Any]:
+        """The set's private ``(pin.Model, pin.Data)`` with the last link set from theta.
+
+        The fast way to evaluate the estimated model ``D_hat(q)``, ``H_hat(q, qd)``
+        (eq. 5.20): one inertia write (~2 us), then any Pinocchio algorithm.
+        Exact (the model is the nominal one with the last link's inertia
+        ``last_link_inertia(theta)``); faster than ``D_known + sum_k theta_k D_k``,
+        which needs size + 1 CRBA calls. The pair is overwritten by the next
+        call; use :meth:`robot_with` for an independent Robot.
+        """
+        model, data = self._est
+        model.inertias[model.njoints - 1] = self.last_link_inertia(theta)
+        return model, data
+
+    def estimated_terms(
+        self, q: npt.ArrayLike, v: npt.ArrayLike, theta: npt.ArrayLike
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(D_hat(q), H_hat(q, v))`` of the model with parameters theta (eq. 5.20), via :meth:`model_with`.
+
+        Returns:
+            D_hat (nv, nv) [kg m^2] and H_hat = h + c (nv,) [N m].
+        """
+        model, data = self.model_with(theta)
+        nv = model.nv
+        if _ok(q, model.nq) and _finite(q) and _ok(v, nv):
+            qa, va = q, v
+        else:
+            qa, va = as_vector(q, model.nq, "q"), as_vector(v, nv, "v")
+        M = pin.crba(model, data, qa)
+        H = pin.nonLinearEffects(model, data, qa, va)
+        if not (_finite(M) and _finite(H)):
+            _fail(H, (("q", qa), ("v", va)), "estimated model")  # type: ignore[arg-type]
+        return M, H
+
+    def robot_with(self, theta: npt.ArrayLike) -> Any:
+        """A new, independent Robot whose last link has parameters theta (``payload`` is not updated)."""
+        model = pin.Model(self._robot.model)
+        model.inertias[model.njoints - 1] = self.last_link_inertia(theta)
+        return replace(self._robot, model=model, data=model.createData())
+
+    # ---- the thesis's zero/one regressor ----------------------------------------
+
+    def finite_regressor(
+        self, q: npt.ArrayLike, v: npt.ArrayLike, a: npt.ArrayLike, p: npt.ArrayLike | None = None
+    ) -> np.ndarray:
+        """The thesis's numerical regressor (text after eq. 5.30), for comparison only, (nv, size).
+
+        Column k is ``tau(p with p_k = 1) - tau(p with p_k = 0)``, the torque
+        evaluated (by RNEA) with the k-th *physical* parameter set to one and
+        to zero and the other physical parameters at ``p`` (default: the
+        nominal robot's, ``to_physical(theta_nominal)``; a controller would pass
+        its current estimate). It equals ``regressor @ physical_jacobian(p)``
+        exactly in the columns the torque is affine in (thesis5: m6, I6xx,
+        I6yy, I6zz) and differs in r6z, where the torque is quadratic:
+        the difference is ``m6 (1 - 2 r6z) (W[:, I6xx_o] + W[:, I6yy_o])``.
+
+        Args:
+            q, v, a: State [rad, rad/s, rad/s^2].
+            p: Physical parameters the others are held at, (size,).
+        """
+        q, v, a = self._state(q, v, a)
+        pa = self.to_physical(self.theta_nominal) if p is None else as_vector(p, self.size, "p")
+        model, data = self._est
+        j = model.njoints - 1
+        T = self._T_joint_frame
+        W = np.empty((model.nv, self.size))
+        for k in range(self.size):
+            taus = []
+            for value in (1.0, 0.0):
+                pk = pa.copy()
+                pk[k] = value
+                # The part of the last link outside the set would cancel in the difference.
+                model.inertias[j] = T.act(_physical_inertia(self.name, pk))
+                taus.append(pin.rnea(model, data, q, v, a))
+            W[:, k] = taus[0] - taus[1]
+        return W if _finite(W) else _fail(W, (("q", q), ("v", v), ("a", a)), "finite regressor")
+
+
+def parameter_set(robot: Any, name: str = "thesis5", frame: str | None = None) -> ParameterSet:
+    """The named parameter set of ``robot``'s last link, in payload frame ``frame``.
+
+    Args:
+        robot: The nominal Robot (for the IRB120, without payload: Table 1.1's link 6).
+        name: ``"thesis5"`` (eq. 5.27, in linear coordinates) or ``"full10"``.
+        frame: Frame of the last link the parameters are expressed in; default
+            ``robot.payload_frame`` (``dh6``, D-H frame 6, on the IRB120).
+
+    Raises:
+        UnknownName: unknown set name or frame.
+        InvalidInput: the frame is not fixed to the last link.
+    """
+    if name not in PARAMETER_SETS:
+        raise UnknownName("parameter set", name, PARAMETER_SETS)
+    frame = robot.payload_frame if frame is None else frame
+    T = robot.T_last_joint_frame(frame)  # UnknownName / InvalidInput
+    model = robot.model
+    j = robot.last_joint
+    index: tuple[int, ...]
+    names: tuple[str, ...]
+    physical: tuple[str, ...]
+    if name == "thesis5":
+        index = _THESIS5_INDEX
+        names = ("m6", "m6_r6z", "I6xx_o", "I6yy_o", "I6zz_o")
+        physical = thesis.THESIS_PARAMETER_NAMES
+    else:
+        index = tuple(range(10))
+        names = DYNAMIC_PARAMETER_NAMES
+        physical = ("m", "cx", "cy", "cz", "Ixx_c", "Ixy_c", "Iyy_c", "Ixz_c", "Iyz_c", "Izz_c")
+    B = np.eye(10)[:, list(index)]
+    A = inertia_transform_matrix(T)
+    pi_F = T.actInv(model.inertias[j]).toDynamicParameters()
+    pi_fixed = pi_F - B @ (B.T @ pi_F)
+    # Rounding dust of the frame placement (URDF rpy) is not a part the set misses.
+    pi_fixed[np.abs(pi_fixed) < 1e-12 * float(np.abs(pi_F).max())] = 0.0
+
+    known_model = pin.Model(model)
+    known_model.inertias[j] = pin.Inertia.Zero()
+    est_model = pin.Model(model)
+    own = replace(robot, model=pin.Model(model), data=model.createData())
+    for arr in (B, A, pi_fixed):
+        arr.setflags(write=False)
+    theta_nominal = B.T @ pi_F
+    theta_nominal.setflags(write=False)
+    W_map = A @ B
+    W_map.setflags(write=False)
+    pi_fixed_joint = A @ pi_fixed
+    pi_fixed_joint.setflags(write=False)
+    return ParameterSet(
+        name=name,
+        names=tuple(names),
+        physical_names=tuple(physical),
+        frame=frame,
+        theta_nominal=theta_nominal,
+        _robot=own,
+        _select=B,
+        _to_joint=A,
+        _W_map=W_map,
+        _pi_fixed_joint=pi_fixed_joint,
+        _has_fixed=bool(pi_fixed_joint.any()),
+        _nq_nv=(int(model.nq), int(model.nv)),
+        _cols=slice(10 * (j - 1), 10 * j),
+        _T_joint_frame=T,
+        _known=(known_model, known_model.createData()),
+        _est=(est_model, est_model.createData()),
+    )
