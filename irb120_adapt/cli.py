@@ -7,7 +7,7 @@ Sub-commands::
     irb120-adapt ik --xyz X Y Z --rpy R P Y [--deg] [--shoulder S] [--elbow E] [--wrist W]
                     [--near Q1 ... Q6] [--json]
     irb120-adapt reproduce [--out DIR]
-    irb120-adapt playback RESULT [--serve] [--html OUT]
+    irb120-adapt playback RESULT [--html OUT] [--serve [--port P]] [--fps F] [--mesh-dir DIR]
 
 Positions are in metres; angles are radians unless ``--deg`` is given
 (then every angle read and printed is in degrees). ``--json`` prints one
@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -188,9 +187,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_playback(args: argparse.Namespace) -> int:
-    from .viz import playback_main
+    from .viz import run_playback
 
-    return int(playback_main(args.result, serve=args.serve, html=args.html, port=args.port))
+    return int(run_playback(args))
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -228,11 +227,13 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--quiet", action="store_true", help="no progress output")
     r.set_defaults(func=_cmd_reproduce)
 
-    b = sub.add_parser("playback", help="play a simulation result in the browser (Meshcat)")
-    b.add_argument("result", help="a result file written by `reproduce` (.npz)")
-    b.add_argument("--serve", action="store_true", help="start a live Meshcat server on localhost")
-    b.add_argument("--html", default=None, help="write a self-contained HTML file instead")
-    b.add_argument("--port", type=int, default=None, help="port of the live server (default: Meshcat's)")
+    from .viz import add_playback_arguments  # meshcat itself is imported only when played
+
+    b = sub.add_parser(
+        "playback",
+        help="play a result (.npz written by `reproduce`) in the browser: static HTML and/or a live Meshcat server",
+    )
+    add_playback_arguments(b)
     b.set_defaults(func=_cmd_playback)
     return p
 
