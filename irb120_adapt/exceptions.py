@@ -21,6 +21,7 @@ __all__ = [
     "JointLimitViolation",
     "SingularConfiguration",
     "SimulationDiverged",
+    "UnsupportedRobot",
 ]
 
 
@@ -113,3 +114,8 @@ class SimulationDiverged(Irb120AdaptError, RuntimeError):
         super().__init__(message)
         self.time = float(time)
         self.partial = partial
+
+
+class UnsupportedRobot(InvalidInput):
+    """An algorithm does not support this robot (for example the analytic
+    IK of an arm without a D-H description of the IRB120 geometry class)."""
