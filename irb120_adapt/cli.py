@@ -154,22 +154,29 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     if args.near is not None:
         near = np.radians(args.near) if args.deg else np.array(args.near, dtype=float)
     sols = ik(robot, T, shoulder=args.shoulder, elbow=args.elbow, wrist=args.wrist, q_near=near)
-    rows = [
+    rows: list[dict[str, Any]] = [
         {
-            "shoulder": s.shoulder,
-            "elbow": s.elbow,
-            "wrist": s.wrist,
-            "q": _angle_out(s.q, args.deg),
-            "within_limits": bool(s.within_limits),
+            "shoulder": label[0],
+            "elbow": label[1],
+            "wrist": label[2],
+            "q": _angle_out(q, args.deg),
+            "within_limits": bool(ok),
         }
-        for s in sols
+        for q, label, ok in zip(sols.q, sols.labels, sols.within_limits, strict=True)
     ]
+    if near is not None and rows:
+        # --near: only the nearest solution, preferring those within the joint limits.
+        i = sols.nearest(near, within_limits_only=True)
+        if i is None:
+            i = sols.nearest(near, within_limits_only=False)
+        rows = [rows[int(i)]] if i is not None else []
     if args.json:
         _print_json({"robot": robot.name, "angle_unit": "deg" if args.deg else "rad", "solutions": rows})
         return 0
     unit = "deg" if args.deg else "rad"
     print(f"{len(rows)} solution(s) [{unit}]:")
-    print(f"  {'shoulder':>8} {'elbow':>6} {'wrist':>5}  " + " ".join(f"{'q' + str(i + 1):>9}" for i in range(6)) + "  limits")
+    head = " ".join(f"{'q' + str(i + 1):>9}" for i in range(6))
+    print(f"  {'shoulder':>8} {'elbow':>6} {'wrist':>5}  {head}  limits")
     for r in rows:
         qs = " ".join(f"{x:9.3f}" for x in r["q"])
         print(f"  {r['shoulder']:>8} {r['elbow']:>6} {r['wrist']:>5}  {qs}  {'ok' if r['within_limits'] else 'OUT'}")

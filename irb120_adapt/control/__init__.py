@@ -1,0 +1,47 @@
+"""Controllers of the thesis's ch. 5: PID computed torque (eq. 5.12-5.18), its tuning check (ch. 5.3) and
+the adaptive PID computed torque with a bounded payload estimator (eq. 5.20-5.41).
+
+- :mod:`.pid`: :class:`PIDComputedTorque`, :class:`PIDGains` (Routh, eq. 5.17), saturation and anti-windup;
+- :mod:`.adaptive`: :class:`AdaptiveComputedTorque` (adaptation law 5.41, SPR check on Psi),
+  :class:`LastLinkParameters` (thesis5 / full10), default Gamma (eq. 5.38) and bounds (Table 5.4, widened);
+- :mod:`.projection`: :class:`Bounds` and the projection of the update;
+- :mod:`.tuning`: decoupled unit-step responses against Table 5.1 (Fig. 5.3, Table 5.2).
+"""
+
+from __future__ import annotations
+
+from .adaptive import (
+    PARAMETER_SETS,
+    AdaptiveComputedTorque,
+    LastLinkParameters,
+    check_spr,
+    default_bounds,
+    default_gamma,
+    widened_bounds_note,
+)
+from .pid import Evaluation, PIDComputedTorque, PIDGains, check_routh, error_dynamics_roots
+from .projection import Bounds, limit_increment, project_update
+from .tuning import StepMetrics, TuningReport, effective_inertia, step_response, tuning_check
+
+__all__ = [
+    "PIDGains",
+    "PIDComputedTorque",
+    "Evaluation",
+    "check_routh",
+    "error_dynamics_roots",
+    "AdaptiveComputedTorque",
+    "LastLinkParameters",
+    "PARAMETER_SETS",
+    "check_spr",
+    "default_bounds",
+    "default_gamma",
+    "widened_bounds_note",
+    "Bounds",
+    "project_update",
+    "limit_increment",
+    "StepMetrics",
+    "TuningReport",
+    "step_response",
+    "effective_inertia",
+    "tuning_check",
+]

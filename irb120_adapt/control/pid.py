@@ -1,0 +1,268 @@
+"""PID computed-torque control, eq. 5.12-5.18, with torque saturation and anti-windup.
+
+The control law (eq. 5.12) is::
+
+    tau = D(q) (qdd_d + Kd ed + Kp e + Ki int e) + H(q, qd),   e = q_d - q
+
+evaluated as one RNEA call on the controller's model, so it works for any
+:class:`~irb120_adapt.robot.Robot`. Each decoupled joint then has the
+characteristic polynomial ``s^3 + kd s^2 + kp s + ki`` (eq. 5.15), stable by
+Routh (eq. 5.16-5.17) iff ``kd > 0, kp > 0, ki >= 0, ki < kd kp`` (``ki = 0``
+is the PD limit). The commanded torque is saturated at the actuator limits
+(Table 5.3); the integral of joint i stops ("conditional integration",
+clamping anti-windup) while its torque is saturated and its error drives it
+further into saturation, so the integral cannot wind up (ch. 5.3).
+
+For RK4 the integral is part of the integrated state: :meth:`PIDComputedTorque.evaluate`
+and :meth:`PIDComputedTorque.derivative` are pure functions of the state that
+the integrator calls at every stage; :meth:`reset`/:meth:`step` are a small
+discrete (explicit Euler) wrapper for use outside the simulator.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+from .. import thesis
+from .._validation import as_vector
+from ..exceptions import InvalidParameter
+from ._kernel import StageKernel, pid_kernel
+from ._model import ModelEvaluator
+
+if TYPE_CHECKING:
+    from ..robot import Robot
+
+__all__ = ["PIDGains", "check_routh", "error_dynamics_roots", "Evaluation", "PIDComputedTorque"]
+
+#: |lambda h| bound of RK4 on the negative real axis (its stability interval is about [-2.785, 0]).
+RK4_STABILITY_RADIUS = 2.785
+
+
+def _diag(x: npt.ArrayLike, n: int, name: str) -> np.ndarray:
+    arr = np.asarray(x, dtype=float)
+    if arr.ndim == 2:
+        if arr.shape != (n, n) or np.any(arr - np.diag(np.diag(arr))):
+            raise InvalidParameter(f"{name} must be a diagonal ({n}, {n}) matrix, got shape {arr.shape}")
+        arr = np.diag(arr).copy()
+    elif arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    try:
+        return as_vector(arr, n, name)
+    except ValueError as exc:
+        raise InvalidParameter(str(exc)) from exc
+
+
+def check_routh(kp: np.ndarray, kd: np.ndarray, ki: np.ndarray) -> None:
+    """Raise InvalidParameter unless every joint's ``s^3 + kd s^2 + kp s + ki`` is Hurwitz.
+
+    Routh's array (eq. 5.16) gives ``kd > 0``, ``(kd kp - ki) / kd > 0`` and
+    ``ki > 0`` (eq. 5.17: ``ki < kd kp``); ``ki = 0`` (PD) is accepted.
+    """
+    for i, (p, d, k) in enumerate(zip(kp, kd, ki, strict=True)):
+        if not (d > 0.0 and p > 0.0 and k >= 0.0 and k < d * p):
+            raise InvalidParameter(
+                f"gains of joint {i} violate the Routh condition (eq. 5.17): expected kd > 0, kp > 0 and "
+                f"0 <= ki < kd*kp, got kp={p:g}, kd={d:g}, ki={k:g} (kd*kp={d * p:g})"
+            )
+
+
+def error_dynamics_roots(kp: float, kd: float, ki: float) -> np.ndarray:
+    """Roots of one joint's closed-loop error polynomial ``s^3 + kd s^2 + kp s + ki`` (eq. 5.15) [1/s]."""
+    return np.roots([1.0, kd, kp, ki])
+
+
+@dataclass(frozen=True)
+class PIDGains:
+    """Diagonal PID gains of eq. 5.13, one entry per joint.
+
+    Attributes:
+        kp: Proportional gains [1/s^2], shape (nv,).
+        kd: Derivative gains [1/s], shape (nv,).
+        ki: Integral gains [1/s^3], shape (nv,).
+
+    Build with :meth:`create` (scalars, vectors or diagonal matrices); the
+    Routh condition (eq. 5.17) is checked there.
+    """
+
+    kp: np.ndarray
+    kd: np.ndarray
+    ki: np.ndarray
+
+    @classmethod
+    def create(
+        cls,
+        nv: int,
+        kp: npt.ArrayLike = thesis.PID_GAINS.kp,
+        kd: npt.ArrayLike = thesis.PID_GAINS.kd,
+        ki: npt.ArrayLike = thesis.PID_GAINS.ki,
+    ) -> PIDGains:
+        """Gains for ``nv`` joints; defaults are eq. 5.18 (Kp 300, Kd 30, Ki 20)."""
+        p, d, k = _diag(kp, nv, "Kp"), _diag(kd, nv, "Kd"), _diag(ki, nv, "Ki")
+        check_routh(p, d, k)
+        for a in (p, d, k):
+            a.setflags(write=False)
+        return cls(p, d, k)
+
+    @property
+    def Kp(self) -> np.ndarray:
+        """Kp as a diagonal matrix."""
+        return np.diag(self.kp)
+
+    @property
+    def Kd(self) -> np.ndarray:
+        """Kd as a diagonal matrix."""
+        return np.diag(self.kd)
+
+    @property
+    def Ki(self) -> np.ndarray:
+        """Ki as a diagonal matrix."""
+        return np.diag(self.ki)
+
+    def spectral_radius(self) -> float:
+        """Largest |root| over the joints' error polynomials (eq. 5.15) [1/s]."""
+        roots = (error_dynamics_roots(p, d, k) for p, d, k in zip(self.kp, self.kd, self.ki, strict=True))
+        return float(max(np.abs(r).max() for r in roots))
+
+    def max_rk4_step(self) -> float:
+        """Largest fixed RK4 step [s] that keeps the nominal error dynamics inside RK4's stability interval."""
+        return RK4_STABILITY_RADIUS / self.spectral_radius()
+
+
+class Evaluation(NamedTuple):
+    """What a controller computed at one instant (one RK4 stage).
+
+    Attributes:
+        tau: Applied (saturated) torque [N m], shape (nv,).
+        tau_cmd: Commanded torque before saturation [N m], shape (nv,).
+        saturated: Joints whose torque is at its limit, bool (nv,).
+        e: Position error q_d - q [rad], shape (nv,).
+        ed: Velocity error qd_d - qd [rad/s], shape (nv,).
+        integral_rate: d/dt of the integral state after anti-windup [rad], shape (nv,).
+    """
+
+    tau: np.ndarray
+    tau_cmd: np.ndarray
+    saturated: np.ndarray
+    e: np.ndarray
+    ed: np.ndarray
+    integral_rate: np.ndarray
+
+
+class PIDComputedTorque:
+    """PID computed-torque controller (eq. 5.12) with saturation and anti-windup.
+
+    Args:
+        model_robot: The robot model the controller uses for D and H (for S1
+            the robot with its known payload, for S2 the nominal robot).
+        gains: :class:`PIDGains`; default eq. 5.18.
+        tau_max: Actuator limits [N m], shape (nv,); default ``model_robot.tau_max``
+            (Table 5.3 on the IRB120). ``np.inf`` disables saturation.
+        anti_windup: Stop integrating a saturated joint's error (default True).
+
+    Controller state ``z`` = integral of e [rad s], shape (nv,).
+    """
+
+    def __init__(
+        self,
+        model_robot: Robot,
+        gains: PIDGains | None = None,
+        tau_max: npt.ArrayLike | None = None,
+        anti_windup: bool = True,
+    ) -> None:
+        self.robot = model_robot
+        self.nv = model_robot.nv
+        self.gains = gains if gains is not None else PIDGains.create(self.nv)
+        if not isinstance(self.gains, PIDGains) or self.gains.kp.shape != (self.nv,):
+            raise InvalidParameter(f"gains must be PIDGains for {self.nv} joints")
+        limit = model_robot.tau_max if tau_max is None else tau_max
+        self.tau_max = np.asarray(limit, dtype=float).copy()
+        if self.tau_max.shape != (self.nv,) or np.any(np.isnan(self.tau_max)) or np.any(self.tau_max <= 0):
+            raise InvalidParameter(f"tau_max must be {self.nv} positive limits [N m], got {self.tau_max.tolist()}")
+        self.anti_windup = bool(anti_windup)
+        self._neg_tau_max = -self.tau_max
+        self._ev = ModelEvaluator(model_robot.model, model_robot.last_joint)
+        self._z = self.initial_state()
+
+    # --- the pure interface used by the integrator ------------------------------------
+    @property
+    def state_size(self) -> int:
+        """Length of the controller state z."""
+        return self.nv
+
+    def initial_state(self) -> np.ndarray:
+        """z(0): zero integral."""
+        return np.zeros(self.nv)
+
+    def _law(self, ev: ModelEvaluator, q: np.ndarray, qd: np.ndarray, integral: np.ndarray,
+             q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray) -> Evaluation:
+        g = self.gains
+        e = q_d - q
+        ed = qd_d - qd
+        v = qdd_d + g.kd * ed + g.kp * e + g.ki * integral  # eq. 5.12's bracket
+        tau_cmd = ev.inverse_dynamics(q, qd, v)
+        tau = np.minimum(np.maximum(tau_cmd, self._neg_tau_max), self.tau_max)
+        saturated = tau != tau_cmd
+        rate = e
+        if self.anti_windup and saturated.any():
+            # Clamping: freeze the integral where the error pushes the torque further past the limit.
+            rate = np.where(saturated & (e * tau_cmd > 0.0), 0.0, e)
+        return Evaluation(tau, tau_cmd, saturated, e, ed, rate)
+
+    def evaluate(self, q: np.ndarray, qd: np.ndarray, z: np.ndarray,
+                 q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray) -> Evaluation:
+        """Torque of eq. 5.12 at state (q, qd, z) for the reference (q_d, qd_d, qdd_d). Pure."""
+        return self._law(self._ev, q, qd, z, q_d, qd_d, qdd_d)
+
+    def derivative(self, ev: Evaluation, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """dz/dt given the stage's evaluation and the plant acceleration (unused by PID). Pure."""
+        return ev.integral_rate
+
+    def estimate(self, z: np.ndarray) -> np.ndarray:
+        """Parameter estimate carried in z (none for PID)."""
+        return np.zeros(0)
+
+    def max_step(self) -> float:
+        """Largest RK4 step [s] for these gains (see :meth:`PIDGains.max_rk4_step`)."""
+        return self.gains.max_rk4_step()
+
+    def stage_kernel(self, plant_model: Any) -> StageKernel:
+        """The simulator's fast right-hand side for this controller driving ``plant_model`` (see :mod:`._kernel`)."""
+        return pid_kernel(self, plant_model)
+
+    def state_bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Box of the controller state z, or None (PID: unbounded)."""
+        return None
+
+    # --- the discrete wrapper (DESIGN.md: reset/step) -----------------------------------
+    def reset(self) -> None:
+        """Zero the integral."""
+        self._z = self.initial_state()
+
+    def step(self, q: npt.ArrayLike, qd: npt.ArrayLike, q_d: npt.ArrayLike, qd_d: npt.ArrayLike,
+             qdd_d: npt.ArrayLike, dt: float, qdd: npt.ArrayLike | None = None) -> np.ndarray:
+        """Torque [N m] for the measured (q, qd), then advance the state by ``dt`` [s] (explicit Euler).
+
+        Args:
+            q, qd: Measured position [rad] and velocity [rad/s].
+            q_d, qd_d, qdd_d: Reference position, velocity, acceleration.
+            dt: Controller period [s], > 0.
+            qdd: Measured (filtered) acceleration [rad/s^2], needed by the adaptive law only.
+        """
+        n = self.nv
+        args = [as_vector(x, n, name) for x, name in ((q, "q"), (qd, "qd"), (q_d, "q_d"), (qd_d, "qd_d"),
+                                                       (qdd_d, "qdd_d"))]
+        if not (np.isfinite(dt) and dt > 0.0):
+            raise InvalidParameter(f"dt must be > 0 s, got {dt!r}")
+        ev = self.evaluate(args[0], args[1], self._z, *args[2:])
+        acc = np.zeros(n) if qdd is None else as_vector(qdd, n, "qdd")
+        self._z = self._z + dt * self.derivative(ev, args[0], args[1], acc, self._z)
+        return ev.tau
+
+    @property
+    def state(self) -> np.ndarray:
+        """Current discrete state z (copy)."""
+        return self._z.copy()

@@ -1,0 +1,293 @@
+"""The thesis's closed-loop scenarios (ch. 6, digest sec. 6) as named, parameterized runs.
+
+=====  ====================================================================
+S1     PID computed torque, 3 kg payload known to the controller, Cartesian line (Figs 6.13-6.14)
+S2     PID computed torque, 1.5 kg and 3 kg unknown, Cartesian line (Figs 6.15-6.16)
+S3     Adaptive PID computed torque, 1.5 kg and 3 kg unknown, 4-3-4 joint trajectory (Figs 6.17-6.22)
+S4     Adaptive PID computed torque, no payload, 4-3-4 joint trajectory (Figs 6.23-6.25)
+=====  ====================================================================
+
+In every case the plant is the true robot carrying the payload (exact
+composite inertia) and the controller starts from the nominal model.
+
+**Excitation (S3, S4).** A single point-to-point move ends at rest, where
+only gravity excites the estimator and the PID's integral absorbs what is
+left: the moments of inertia (and with them m6 and r6z) are then not
+identifiable. The reference is therefore the trajectory package's thesis
+4-3-4 move (:func:`default_joint_trajectory`, 3 s) driven forth and back
+:data:`ADAPTIVE_CYCLES` = 10 times (:func:`joint_cycles`, 30 s, C2 at the
+turns, within the position, velocity and 3 kg torque limits like the leg
+itself); "after adaptation" is the second half (15-30 s). Each run reports
+the condition number of its Gamma-scaled excitation (:func:`excitation`).
+
+**Step (S3, S4).** RK4 with h = :data:`ADAPTIVE_STEP` = 0.002 s, not the
+thesis's 0.01 s. With the thesis's Gamma (eq. 5.38) and this model the
+adaptation loop of eq. 5.41 runs at ~330 rad/s at the nominal estimate and
+~630 rad/s at the 3 kg composite (:func:`excitation` reports both): h = 0.01 s
+(omega h = 3.3) is outside RK4's stability region, and h = 0.004 s (omega h
+~ 1.3-2.5) is stable but inaccurate -- it biased the 3 kg estimates (mass
++3.7 %, r6z -6.7 mm) where h = 0.002 s and h = 0.001 s agree to 0.01 %. The
+thesis's h is still available: ``run_scenario("S3", h=0.01, gamma=...)`` with
+Gamma scaled by (1 / (omega 0.01))^2 ~ 0.09 so that omega h <= 1
+(:func:`~irb120_adapt.simulation.simulate` rejects an unresolved loop),
+at the price of a ~10 times slower convergence.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import thesis
+from .control.adaptive import AdaptiveComputedTorque, LastLinkParameters
+from .control.pid import PIDComputedTorque
+from .exceptions import InvalidParameter, UnknownName
+from .robot import Payload, Robot, load_irb120
+from .simulation import SimResult, simulate
+from .trajectory.base import Trajectory
+
+__all__ = ["SCENARIOS", "ScenarioSpec", "ScenarioRun", "run_scenario", "run_all", "joint_cycles",
+           "default_joint_trajectory", "default_cartesian_line", "summarize"]
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """A named scenario.
+
+    Attributes:
+        name: ``S1``..``S4``.
+        title: One line.
+        controller: ``"pid"`` or ``"adaptive"``.
+        payloads: Payload cases (``"none"``, ``"1.5kg"``, ``"3kg"``).
+        known_payload: The controller's model carries the payload (S1).
+        trajectory: ``"line"`` or ``"joint"``.
+        h: RK4 step [s].
+        figures: The thesis figures it reproduces.
+    """
+
+    name: str
+    title: str
+    controller: str
+    payloads: tuple[str, ...]
+    known_payload: bool
+    trajectory: str
+    h: float
+    figures: str
+
+
+#: RK4 step of the adaptive scenarios [s]: see the module docstring.
+ADAPTIVE_STEP = 0.002
+#: Forth-and-back legs of the 4-3-4 move in S3/S4 (10 legs of 3 s: 30 s).
+ADAPTIVE_CYCLES = 10
+
+SCENARIOS: dict[str, ScenarioSpec] = {
+    "S1": ScenarioSpec("S1", "PID computed torque, 3 kg known", "pid", ("3kg",), True, "line", thesis.RK4_STEP,
+                       "6.13-6.14"),
+    "S2": ScenarioSpec("S2", "PID computed torque, payload unknown", "pid", ("1.5kg", "3kg"), False, "line",
+                       thesis.RK4_STEP, "6.15-6.16"),
+    "S3": ScenarioSpec("S3", "adaptive PID computed torque, payload unknown", "adaptive", ("1.5kg", "3kg"), False,
+                       "joint", ADAPTIVE_STEP, "6.17-6.22"),
+    "S4": ScenarioSpec("S4", "adaptive PID computed torque, no payload", "adaptive", ("none",), False, "joint",
+                       ADAPTIVE_STEP, "6.23-6.25"),
+}
+
+def default_joint_trajectory(robot: Robot) -> Trajectory:
+    """One leg of the S3/S4 reference: the trajectory package's thesis 4-3-4 move (eq. 6.4's pose, 3 s)."""
+    from .trajectory import thesis_joint_trajectory
+
+    return thesis_joint_trajectory(robot)
+
+
+def default_cartesian_line(robot: Robot) -> Trajectory:
+    """The S1/S2 reference: the trajectory package's thesis Cartesian line (3 s)."""
+    from .trajectory import thesis_cartesian_line
+
+    return thesis_cartesian_line(robot)
+
+
+def joint_cycles(traj: Trajectory, cycles: int) -> Trajectory:
+    """``traj`` driven forth and back ``cycles`` times (C2 if traj starts and ends at rest).
+
+    Odd legs run backwards: ``q(T - s), -qd(T - s), qdd(T - s)``.
+    """
+    if cycles < 1:
+        raise InvalidParameter(f"cycles must be >= 1, got {cycles}")
+    if cycles == 1:
+        return traj
+    T, t0 = traj.duration, traj.t0
+
+    def ev(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        s = t - t0
+        k = min(int(s // T), cycles - 1)
+        u = s - k * T
+        if k % 2 == 0:
+            return traj.at(t0 + u)
+        q, qd, qdd = traj.at(t0 + T - u)
+        return q, -qd, qdd
+
+    n = int(round(cycles * T / traj.dt))
+    ts = t0 + np.linspace(0.0, cycles * T, n + 1)
+    Q = [ev(float(t)) for t in ts]
+    return Trajectory(ts, np.array([x[0] for x in Q]), np.array([x[1] for x in Q]), np.array([x[2] for x in Q]),
+                      kind=traj.kind + f"x{cycles}", info={"cycles": cycles, "leg_duration": T}, evaluator=ev)
+
+
+@dataclass(frozen=True, eq=False)
+class ScenarioRun:
+    """One scenario case (one payload).
+
+    Attributes:
+        scenario: ``S1``..``S4``.
+        payload: ``none``, ``1.5kg`` or ``3kg``.
+        result: The simulation.
+        summary: Summary figures (see :func:`summarize`), JSON-ready.
+        exact: Exact composite physical parameters of the last link (thesis5), or None for PID.
+        parameter_error: Estimates minus the exact composite over time, (N, np).
+    """
+
+    scenario: str
+    payload: str
+    result: SimResult
+    summary: dict[str, Any]
+    exact: np.ndarray | None = None
+    parameter_error: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+
+
+def _stats(x: np.ndarray) -> dict[str, float]:
+    if x.size == 0:
+        return {"max": float("nan"), "rms": float("nan")}
+    return {"max": float(np.max(x)), "rms": float(np.sqrt(np.mean(x**2)))}
+
+
+def summarize(res: SimResult, t_split: float, exact: np.ndarray | None = None,
+              payload: str = "none") -> dict[str, Any]:
+    """Max and RMS of the joint error (largest |e_i| per step) [rad] and of the Cartesian error [m],
+    over the whole run, before and after ``t_split`` [s]; final estimates against Table 6.2 and the exact composite."""
+    ej = np.abs(res.e).max(axis=1)
+    ec = res.cartesian_error
+    before, after = res.t < t_split, res.t >= t_split
+    out: dict[str, Any] = {
+        "t_split": t_split,
+        "joint_error": {"all": _stats(ej), "before": _stats(ej[before]), "after": _stats(ej[after])},
+        "joint_error_per_joint_max": np.abs(res.e).max(axis=0).tolist(),
+        "cartesian_error": {"all": _stats(ec), "before": _stats(ec[before]), "after": _stats(ec[after])},
+        "saturation_fraction": res.saturation_fraction.tolist(),
+        "steps": len(res), "h": res.h, "duration": float(res.t[-1] - res.t[0]),
+    }
+    if res.estimates.size:
+        final = res.estimates[-1]
+        table = np.array(thesis.PARAMETERS_TRUE[payload])
+        est = {"names": list(res.estimate_names), "final": final.tolist(), "thesis_true": table.tolist(),
+               "thesis_estimate": list(thesis.PARAMETERS_ESTIMATED[payload])}
+        if exact is not None:
+            est["exact"] = exact.tolist()
+            est["error_vs_exact"] = (final - exact).tolist()
+            est["relative_error_vs_exact"] = ((final - exact) / np.abs(exact)).tolist()
+            est["mass_error_percent"] = float(100.0 * (final[0] - exact[0]) / exact[0])
+            est["r6z_error_mm"] = float(1000.0 * (final[4] - exact[4]))
+        est["error_vs_thesis_true"] = (final - table).tolist()
+        est["min"] = res.estimates.min(axis=0).tolist()
+        est["max"] = res.estimates.max(axis=0).tolist()
+        out["estimates"] = est
+    return out
+
+
+def excitation(ctrl: AdaptiveComputedTorque, res: SimResult, trajectory: Trajectory,
+               exact: np.ndarray | None, samples: int = 600) -> dict[str, Any]:
+    """How well a run excites the adapted parameters, and how fast its adaptation loop is.
+
+    ``condition``: 2-norm condition number of ``D^-1 W_P Gamma^1/2`` (see
+    :meth:`~.control.adaptive.AdaptiveComputedTorque.excitation_matrix`) stacked
+    over ``samples`` recorded states, at the exact composite (or the final
+    estimate); ``singular_values`` its singular values (Gamma-scaled directions of P).
+    ``loop_frequency_initial`` / ``_final``: largest adaptation-loop frequency
+    [rad/s] along the reference at the initial and the final estimate, and
+    ``omega_h`` the larger one times h (RK4 resolves the loop for omega h <~ 1).
+    """
+    P = res.estimates[-1] if exact is None else exact
+    idx = np.unique(np.linspace(0, len(res) - 1, samples).astype(int))
+    A = np.vstack([ctrl.excitation_matrix(res.q[k], res.qd[k], res.qdd[k], P) for k in idx])
+    sv = np.linalg.svd(A, compute_uv=False)
+    span = np.linspace(trajectory.t0, trajectory.tf, 41)
+    ref = [trajectory.at(float(t)) for t in span]
+    w0 = max(ctrl.adaptation_frequency(*r) for r in ref)
+    w1 = max(ctrl.adaptation_frequency(*r, P=res.estimates[-1]) for r in ref)
+    return {"condition": float(sv[0] / sv[-1]), "singular_values": sv.tolist(), "samples": int(idx.size),
+            "loop_frequency_initial": w0, "loop_frequency_final": w1, "omega_h": max(w0, w1) * res.h}
+
+
+def run_scenario(
+    name: str,
+    payload: str | None = None,
+    *,
+    robot: Robot | None = None,
+    trajectory: Trajectory | None = None,
+    h: float | None = None,
+    cycles: int = ADAPTIVE_CYCLES,
+    t_split: float | None = None,
+    parameter_set: str = "thesis5",
+    progress: Callable[[float], None] | None = None,
+    **controller_options: Any,
+) -> ScenarioRun:
+    """Run one case of a scenario.
+
+    Args:
+        name: ``S1``..``S4``.
+        payload: One of the scenario's payloads (default its last).
+        robot: Nominal robot, default :func:`~irb120_adapt.robot.load_irb120`.
+        trajectory: Reference; default the scenario's (line, or the joint move x ``cycles``).
+        h: RK4 step [s], default the scenario's.
+        cycles: Forth-and-back legs of the joint move (S3/S4).
+        t_split: Time separating "before" and "after adaptation" [s];
+            default half of the run.
+        parameter_set: Adaptive parameters (``thesis5`` or ``full10``).
+        progress: Called with the fraction done.
+        **controller_options: Passed to the controller (gains, gamma, bounds, ...).
+    """
+    if name not in SCENARIOS:
+        raise UnknownName("scenario", name, list(SCENARIOS))
+    spec = SCENARIOS[name]
+    pl = spec.payloads[-1] if payload is None else payload
+    if pl not in spec.payloads:
+        raise UnknownName(f"payload of {name}", pl, spec.payloads)
+    nominal = robot if robot is not None else load_irb120()
+    plant = nominal if pl == "none" else nominal.with_payload(Payload.thesis(pl))
+    if trajectory is None:
+        trajectory = (default_cartesian_line(nominal) if spec.trajectory == "line"
+                      else joint_cycles(default_joint_trajectory(nominal), cycles))
+    step = spec.h if h is None else h
+    model_robot = plant if spec.known_payload else nominal
+    ctrl: Any
+    if spec.controller == "pid":
+        ctrl = PIDComputedTorque(model_robot, **controller_options)
+    else:
+        ctrl = AdaptiveComputedTorque(model_robot, parameter_set=parameter_set, **controller_options)
+    res = simulate(plant, ctrl, trajectory, h=step, progress=progress)
+    split = trajectory.t0 + 0.5 * trajectory.duration if t_split is None else t_split
+    exact = None
+    perr = np.zeros((len(res), 0))
+    if spec.controller == "adaptive" and parameter_set == "thesis5":
+        exact = LastLinkParameters(nominal).of_robot(plant)
+        perr = res.estimates - exact
+    summary = summarize(res, split, exact, pl if spec.controller == "adaptive" else "none")
+    if spec.controller == "adaptive":
+        summary["excitation"] = excitation(ctrl, res, trajectory, exact)
+    summary.update({"scenario": name, "payload": pl, "title": spec.title, "figures": spec.figures,
+                    "trajectory": trajectory.kind})
+    return ScenarioRun(name, pl, res, summary, exact, perr)
+
+
+def run_all(robot: Robot | None = None, progress: Callable[[str, float], None] | None = None,
+            **options: Any) -> list[ScenarioRun]:
+    """Every case of S1-S4 in order, on the embedded defaults."""
+    nominal = robot if robot is not None else load_irb120()
+    runs = []
+    for name, spec in SCENARIOS.items():
+        for pl in spec.payloads:
+            label = f"{name} {pl}"
+            cb = None if progress is None else (lambda f, _l=label: progress(_l, f))
+            runs.append(run_scenario(name, pl, robot=nominal, progress=cb, **options))
+    return runs

@@ -1,0 +1,275 @@
+"""PID and adaptive computed torque, Routh/SPR checks, projection, tuning (eq. 5.12-5.41, ch. 5.3)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from irb120_adapt import InvalidParameter, Payload, thesis
+from irb120_adapt.control.adaptive import AdaptiveComputedTorque, LastLinkParameters, check_spr, default_bounds
+from irb120_adapt.control.pid import PIDComputedTorque, PIDGains, check_routh
+from irb120_adapt.control.projection import Bounds, limit_increment, project_update
+from irb120_adapt.control.tuning import step_response, tuning_check
+
+
+# --- gains -----------------------------------------------------------------------------
+def test_thesis_gains_accepted_and_diagonal():
+    g = PIDGains.create(6)
+    np.testing.assert_array_equal(g.Kp, 300 * np.eye(6))
+    np.testing.assert_array_equal(g.ki, np.full(6, 20.0))
+
+
+@pytest.mark.parametrize("kp,kd,ki", [(300, 30, 9000), (300, 30, 9001), (300, 0, 20), (-1, 30, 0), (300, 30, -1)])
+def test_routh_violations_raise(kp, kd, ki):
+    with pytest.raises(InvalidParameter, match="Routh"):
+        PIDGains.create(6, kp, kd, ki)
+
+
+def test_routh_matches_roots(rng):
+    # Independent reference: the polynomial's roots.
+    for _ in range(200):
+        kp, kd, ki = rng.uniform(-5, 50, 3)
+        stable = bool(np.all(np.roots([1, kd, kp, ki]).real < 0))
+        try:
+            check_routh(np.array([kp]), np.array([kd]), np.array([ki]))
+            ok = True
+        except InvalidParameter:
+            ok = False
+        if abs(ki) > 1e-9:  # ki = 0 is the accepted PD limit with a root at 0
+            assert ok == stable
+
+
+def test_non_diagonal_gain_matrix_rejected():
+    K = 300 * np.eye(6)
+    K[0, 1] = 1.0
+    with pytest.raises(InvalidParameter, match="diagonal"):
+        PIDGains.create(6, kp=K)
+
+
+@pytest.mark.parametrize("psi", [0.0, -1.0, 30.0, 45.0])
+def test_spr_violations_raise(psi):
+    with pytest.raises(InvalidParameter, match="strictly positive real"):
+        check_spr(np.full(6, psi), np.full(6, 300.0), np.full(6, 30.0))
+
+
+def test_spr_condition_matches_frequency_response():
+    w = np.logspace(-2, 4, 2000)
+    for psi, expect in ((5.0, True), (29.0, True), (31.0, False)):
+        G = (1j * w + psi) / ((1j * w) ** 2 + 30 * 1j * w + 300)
+        assert bool(np.all(G.real > 0) and (w[-1] ** 2 * G.real[-1] > 0.5 * (30 - psi))) == expect
+        try:
+            check_spr(np.array([psi]), np.array([300.0]), np.array([30.0]))
+            assert expect
+        except InvalidParameter:
+            assert not expect
+
+
+# --- PID law ---------------------------------------------------------------------------
+def test_pid_law_equals_eq_5_12(irb120, rng):
+    c = PIDComputedTorque(irb120, tau_max=np.full(6, np.inf))
+    q, qd, z, qr, qdr, qddr = rng.normal(size=(6, 6)) * 0.3
+    ev = c.evaluate(q, qd, z, qr, qdr, qddr)
+    D = pin.crba(irb120.model, irb120.data, q)
+    H = pin.nonLinearEffects(irb120.model, irb120.data, q, qd)
+    expect = D @ (qddr + 30 * (qdr - qd) + 300 * (qr - q) + 20 * z) + H
+    np.testing.assert_allclose(ev.tau, expect, atol=1e-9)
+    np.testing.assert_array_equal(ev.integral_rate, qr - q)
+
+
+def test_saturation_and_anti_windup(irb120):
+    c = PIDComputedTorque(irb120)
+    q = np.zeros(6)
+    qr = np.array([5.0, -5.0, 0, 0, 0, 0])  # huge errors on joints 1, 2
+    ev = c.evaluate(q, np.zeros(6), np.zeros(6), qr, np.zeros(6), np.zeros(6))
+    assert np.all(np.abs(ev.tau) <= irb120.tau_max + 1e-12)
+    assert ev.saturated[0] and ev.saturated[1]
+    assert ev.integral_rate[0] == 0.0 and ev.integral_rate[1] == 0.0  # frozen: error drives deeper
+    c2 = PIDComputedTorque(irb120, anti_windup=False)
+    ev2 = c2.evaluate(q, np.zeros(6), np.zeros(6), qr, np.zeros(6), np.zeros(6))
+    assert ev2.integral_rate[0] == 5.0
+
+
+def test_discrete_step_integrates(irb120):
+    c = PIDComputedTorque(irb120)
+    q = np.zeros(6)
+    c.step(q, q, q + 0.01, q, q, dt=0.1)
+    np.testing.assert_allclose(c.state, 0.001)
+    c.reset()
+    np.testing.assert_array_equal(c.state, 0.0)
+    with pytest.raises(InvalidParameter, match="dt"):
+        c.step(q, q, q, q, q, dt=0.0)
+
+
+def test_max_step_from_gains():
+    g = PIDGains.create(6)
+    lam = np.abs(np.roots([1, 30, 300, 20])).max()
+    assert g.max_rk4_step() == pytest.approx(2.785 / lam)
+
+
+# --- projection ------------------------------------------------------------------------
+def test_projection_removes_outward_component_only():
+    lo, hi = np.zeros(3), np.ones(3)
+    p = np.array([1.0, 0.0, 0.5])
+    u = np.array([2.0, -3.0, 4.0])
+    np.testing.assert_array_equal(project_update(p, u, lo, hi), [0.0, 0.0, 4.0])
+    u_in = np.array([-2.0, 3.0, -4.0])
+    np.testing.assert_array_equal(project_update(p, u_in, lo, hi), u_in)
+
+
+def test_limit_increment_stops_at_bound():
+    lo, hi = np.zeros(2), np.ones(2)
+    new = limit_increment(np.array([0.9, 0.5]), np.array([0.5, 0.1]), lo, hi)
+    np.testing.assert_allclose(new, [1.0, 0.6])
+
+
+def test_bounds_inverted_raise():
+    with pytest.raises(InvalidParameter, match="inverted"):
+        Bounds.create([0, 1], [1, 0.5], ["a", "b"])
+
+
+def test_initial_estimate_outside_bounds_raises(irb120):
+    with pytest.raises(InvalidParameter, match="outside its bounds"):
+        AdaptiveComputedTorque(irb120, initial=[7.0, 0.002, 0.001, 0.001, -0.08])
+
+
+@pytest.mark.parametrize("gamma", [np.zeros(5), -np.ones(5), np.array([1, 1, 1, 1, -1e-3])])
+def test_non_positive_gamma_raises(irb120, gamma):
+    with pytest.raises(InvalidParameter, match="positive definite"):
+        AdaptiveComputedTorque(irb120, gamma=gamma)
+
+
+@pytest.mark.parametrize("psi", [0.0, -5.0])
+def test_non_positive_psi_raises(irb120, psi):
+    with pytest.raises(InvalidParameter, match="Psi"):
+        AdaptiveComputedTorque(irb120, psi=psi)
+
+
+# --- adaptive: parameterization and regressor -------------------------------------------
+def test_exact_composite_matches_digest(irb120):
+    par = LastLinkParameters(irb120)
+    P = par.of_robot(irb120.with_payload(Payload.thesis("3kg")))
+    np.testing.assert_allclose(P[1:4], [0.00984, 0.00861, 0.00368], atol=6e-6)
+    assert P[0] == pytest.approx(3.844)
+    np.testing.assert_allclose(par.of_robot(irb120), thesis.PARAMETERS_TRUE["none"], atol=1e-12)
+
+
+def test_regressor_is_exact_against_rnea(irb120, rng):
+    c = AdaptiveComputedTorque(irb120)
+    plant = irb120.with_payload(Payload.thesis("1.5kg"))
+    P = c.params.of_robot(plant)
+    zero = pin.Model(irb120.model)
+    zero.inertias[irb120.last_joint] = pin.Inertia.Zero()
+    for _ in range(5):
+        q, v, a = rng.normal(size=(3, 6))
+        known = pin.rnea(zero, zero.createData(), q, v, a)
+        tau = pin.rnea(plant.model, plant.data, q, v, a)
+        np.testing.assert_allclose(known + c.regressor(q, v, a) @ c.params.theta(P), tau, atol=1e-9)
+
+
+def test_agrees_with_regressor_module(irb120, rng):
+    from irb120_adapt.regressor import parameter_set
+
+    ps = parameter_set(irb120, "thesis5")
+    par = LastLinkParameters(irb120)
+    c = AdaptiveComputedTorque(irb120)
+    P = par.of_robot(irb120.with_payload(Payload.thesis("3kg")))
+    np.testing.assert_allclose(ps.from_physical(P), par.theta(P), rtol=1e-12)
+    np.testing.assert_allclose(ps.physical_jacobian(P), par.jacobian(P), rtol=1e-12, atol=1e-15)
+    q, v, a = rng.normal(size=(3, 6))
+    np.testing.assert_allclose(ps.regressor(q, v, a), c.regressor(q, v, a), atol=1e-9)
+
+
+def test_jacobian_matches_finite_differences(irb120):
+    par = LastLinkParameters(irb120)
+    P = np.array([2.0, 0.004, 0.003, 0.002, -0.04])
+    J = np.zeros((5, 5))
+    for i in range(5):
+        d = np.zeros(5)
+        d[i] = 1e-6
+        J[:, i] = (par.theta(P + d) - par.theta(P - d)) / 2e-6
+    np.testing.assert_allclose(par.jacobian(P), J, rtol=1e-6, atol=1e-10)
+    np.testing.assert_allclose(par.physical(par.theta(P)), P, rtol=1e-12)
+
+
+def test_estimated_model_is_nominal_plus_estimate(irb120, rng):
+    c = AdaptiveComputedTorque(irb120, tau_max=np.full(6, np.inf))
+    plant = irb120.with_payload(Payload.thesis("3kg"))
+    P = c.params.of_robot(plant)
+    z = np.concatenate([np.zeros(6), P])
+    q, qd, qdd = rng.normal(size=(3, 6))
+    ev = c.evaluate(q, qd, z, q, qd, qdd)  # zero error: tau = D_hat qdd + H_hat
+    np.testing.assert_allclose(ev.tau, pin.rnea(plant.model, plant.data, q, qd, qdd), atol=1e-9)
+
+
+def test_gamma_is_the_thesis_one(irb120):
+    c = AdaptiveComputedTorque(irb120)
+    np.testing.assert_array_equal(np.diag(c.gamma), thesis.ADAPTIVE_GAINS.gamma)
+
+
+def test_default_bounds_widened_for_exact_composite(irb120):
+    b = default_bounds(irb120)
+    par = LastLinkParameters(irb120)
+    for pl in ("1.5kg", "3kg"):
+        assert b.contains(par.of_robot(irb120.with_payload(Payload.thesis(pl))))
+    assert b.upper[1] > 0.009 and b.upper[2] == 0.009  # only I6xx widened
+    np.testing.assert_array_equal(b.lower, [0, 1e-4, 1e-4, 1e-4, -0.21])  # moments floored
+
+
+def test_controllers_work_on_ur5(ur5, rng):
+    for c in (PIDComputedTorque(ur5), AdaptiveComputedTorque(ur5)):
+        q = pin.neutral(ur5.model)
+        ev = c.evaluate(q, np.zeros(ur5.nv), c.initial_state(), q, np.zeros(ur5.nv), np.zeros(ur5.nv))
+        g = pin.computeGeneralizedGravity(ur5.model, ur5.data, q)
+        np.testing.assert_allclose(ev.tau, np.clip(g, -c.tau_max, c.tau_max), atol=1e-8)
+
+
+# --- tuning (ch. 5.3) -------------------------------------------------------------------
+def test_unsaturated_step_matches_linear_theory():
+    from scipy import signal
+
+    m = step_response(1.0, 300, 30, 20, tau_max=np.inf, duration=2.0, h=1e-3)
+    # The same decoupled loop as a transfer function: (kp s + ki) / (s^3 + kd s^2 + kp s + ki).
+    _, y = signal.step(signal.TransferFunction([300, 20], [1, 30, 300, 20]), T=m.t)
+    np.testing.assert_allclose(m.y, y, atol=1e-6)
+
+
+def test_saturation_slows_the_step():
+    fast = step_response(0.01, 300, 30, 20, tau_max=100.0, h=1e-3)
+    slow = step_response(3.27, 300, 30, 20, tau_max=100.0, h=1e-3)
+    assert slow.saturated_time > 0.0 and fast.saturated_time == 0.0
+    assert slow.rise_time > fast.rise_time
+
+
+def test_thesis_tuning_meets_table_5_1(irb120):
+    rep = tuning_check(irb120, h=1e-3)
+    assert rep.all_met
+    # Table 5.2's carried masses: all links after i plus 3 kg (link 1's row: 12.759 + 3)
+    np.testing.assert_allclose(rep.model_mass[1:5], thesis.EFFECTIVE_INERTIA.mass[1:5], atol=0.031)
+
+
+# --- the simulator's stage kernels against the reference evaluate/derivative ---------------
+@pytest.mark.parametrize("adaptive", [False, True])
+@pytest.mark.parametrize("saturate", [False, True])
+def test_stage_kernel_matches_reference_implementation(irb120, rng, adaptive, saturate):
+    plant = irb120.with_payload(Payload.thesis("3kg"))
+    lim = np.full(6, 5.0) if saturate else None  # 5 N m: several joints saturate
+    c = AdaptiveComputedTorque(irb120, tau_max=lim) if adaptive else PIDComputedTorque(irb120, tau_max=lim)
+    kernel = c.stage_kernel(plant.model)
+    for trial in range(4):
+        q, qd, q_d, qd_d, qdd_d = rng.normal(size=(5, 6))
+        z = c.initial_state() + np.concatenate([rng.normal(size=6), np.zeros(c.state_size - 6)])
+        if adaptive and trial == 3:  # an active bound: the mass at its upper limit
+            z[6] = c.bounds.upper[0]
+        ev = c.evaluate(q, qd, z, q_d, qd_d, qdd_d)
+        qdd = pin.aba(plant.model, plant.data, q, qd, ev.tau)
+        dz = c.derivative(ev, q, qd, qdd, z)
+        x = np.concatenate([q, qd, z])
+        r = np.concatenate([q_d, qd_d, np.zeros(c.state_size)])
+        dx = np.full(x.size, np.nan)
+        tau, tau_cmd = kernel(x, r, qdd_d, dx)
+        np.testing.assert_allclose(tau_cmd, ev.tau_cmd, rtol=1e-10, atol=1e-10)
+        np.testing.assert_allclose(tau, ev.tau, rtol=1e-10, atol=1e-10)
+        np.testing.assert_allclose(dx, np.concatenate([qd, qdd, dz]), rtol=1e-8, atol=1e-12)
+        if saturate:
+            assert np.any(ev.saturated)

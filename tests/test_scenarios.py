@@ -1,0 +1,83 @@
+"""The thesis scenarios S1-S4 against the issue's requirements (one run per case per module)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from irb120_adapt import UnknownName
+from irb120_adapt.control.adaptive import default_bounds
+from irb120_adapt.scenarios import run_scenario
+
+
+@pytest.fixture(scope="module")
+def runs(irb120):
+    return {(s, p): run_scenario(s, p, robot=irb120)
+            for s, p in (("S1", "3kg"), ("S2", "1.5kg"), ("S2", "3kg"), ("S3", "1.5kg"), ("S3", "3kg"), ("S4", "none"))}
+
+
+def test_s1_meets_thesis_accuracy(runs):
+    r = runs[("S1", "3kg")].result
+    assert np.abs(r.e).max() < 1e-3
+    assert r.cartesian_error.max() < 0.3e-3
+
+
+def test_s2_worse_and_grows_with_payload(runs):
+    s1 = runs[("S1", "3kg")].result.cartesian_error.max()
+    a, b = runs[("S2", "1.5kg")].result, runs[("S2", "3kg")].result
+    assert a.cartesian_error.max() > 10 * s1
+    assert b.cartesian_error.max() > a.cartesian_error.max()
+    assert np.abs(b.e).max() > np.abs(a.e).max()
+
+
+@pytest.mark.parametrize("payload", ["1.5kg", "3kg"])
+def test_s3_cartesian_error_falls_to_s1_level(runs, payload):
+    run = runs[("S3", payload)]
+    after = run.result.window(run.summary["t_split"])
+    assert run.result.cartesian_error[after].max() < 0.3e-3  # the S1 requirement
+    before = run.summary["cartesian_error"]["before"]["max"]
+    assert run.summary["cartesian_error"]["after"]["max"] < 0.1 * before
+
+
+@pytest.mark.parametrize("payload", ["1.5kg", "3kg"])
+def test_s3_estimation_accuracy_vs_exact_composite(runs, payload):
+    run = runs[("S3", payload)]
+    final, exact = run.result.estimates[-1], run.exact
+    assert abs(final[0] - exact[0]) / exact[0] < 0.02  # mass within 2 %
+    assert abs(final[4] - exact[4]) < 2e-3  # r6z within 2 mm
+
+
+def test_s4_bounded_near_true(runs, irb120):
+    run = runs[("S4", "none")]
+    b = default_bounds(irb120)
+    assert np.all(run.result.estimates >= b.lower) and np.all(run.result.estimates <= b.upper)
+    np.testing.assert_allclose(run.result.estimates[-1], run.exact, rtol=0.05)
+
+
+def test_no_estimate_ever_leaves_bounds(runs, irb120):
+    b = default_bounds(irb120)
+    for (s, _), run in runs.items():
+        if s in ("S3", "S4"):
+            assert np.all(run.result.estimates >= b.lower) and np.all(run.result.estimates <= b.upper)
+
+
+def test_unknown_names():
+    with pytest.raises(UnknownName, match="S1"):
+        run_scenario("S9")
+    with pytest.raises(UnknownName, match="3kg"):
+        run_scenario("S1", "1.5kg")
+
+
+def test_adaptive_runs_report_excitation(runs):
+    for key in (("S3", "1.5kg"), ("S3", "3kg"), ("S4", "none")):
+        ex = runs[key].summary["excitation"]
+        sv = np.array(ex["singular_values"])
+        assert sv.size == 5 and np.all(sv > 0) and ex["condition"] == pytest.approx(sv[0] / sv[-1])
+        assert ex["loop_frequency_final"] > 0 and ex["omega_h"] < 2.0  # inside RK4's stability interval
+
+
+def test_s3_reference_is_persistently_exciting(runs):
+    # The 4-3-4 leg is driven forth and back over the whole run: the arm is never at rest for long.
+    r = runs[("S3", "3kg")].result
+    moving = np.abs(r.qd_ref).max(axis=1) > 1e-3
+    assert r.t[-1] - r.t[0] >= 29.9 and moving.mean() > 0.8

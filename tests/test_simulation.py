@@ -1,0 +1,150 @@
+"""RK4 closed-loop simulation: accuracy order, bounds, bad input, divergence (eq. 3.19-3.34)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from irb120_adapt import InvalidParameter, Payload, SimulationDiverged
+from irb120_adapt.control.adaptive import AdaptiveComputedTorque
+from irb120_adapt.control.pid import PIDComputedTorque, PIDGains
+from irb120_adapt.control.projection import Bounds
+from irb120_adapt.simulation import rk4_order_check, simulate
+from irb120_adapt.trajectory.base import Trajectory
+
+Q0 = np.array([0.0, 0.2, -0.3, 0.1, 0.5, 0.0])
+Q1 = np.array([0.8, -0.3, 0.2, -0.6, -0.2, 1.0])
+
+
+def quintic(T: float = 3.0, q0: np.ndarray = Q0, q1: np.ndarray = Q1) -> Trajectory:
+    def ev(t: float):
+        s = t / T
+        d = q1 - q0
+        return (q0 + (10 * s**3 - 15 * s**4 + 6 * s**5) * d, (30 * s**2 - 60 * s**3 + 30 * s**4) / T * d,
+                (60 * s - 180 * s**2 + 120 * s**3) / T**2 * d)
+
+    ts = np.linspace(0, T, 301)
+    Q = [ev(t) for t in ts]
+    return Trajectory(ts, np.array([x[0] for x in Q]), np.array([x[1] for x in Q]), np.array([x[2] for x in Q]),
+                      "test_quintic", evaluator=ev)
+
+
+def sines(T: float = 4.0) -> Trajectory:
+    A = np.array([0.5, 0.4, 0.4, 1.0, 0.8, 1.5])
+    w = np.array([0.7, 0.9, 1.1, 1.3, 1.7, 1.9])
+
+    def ev(t: float):
+        return Q0 + A * np.sin(w * t), A * w * np.cos(w * t), -A * w * w * np.sin(w * t)
+
+    ts = np.linspace(0, T, int(T * 100) + 1)
+    Q = [ev(t) for t in ts]
+    return Trajectory(ts, np.array([x[0] for x in Q]), np.array([x[1] for x in Q]), np.array([x[2] for x in Q]),
+                      "test_sines", evaluator=ev)
+
+
+@pytest.fixture(scope="module")
+def plant3(irb120):
+    return irb120.with_payload(Payload.thesis("3kg"))
+
+
+def test_exact_model_tracks_exactly(irb120, plant3):
+    res = simulate(plant3, PIDComputedTorque(plant3), quintic())
+    assert np.abs(res.e).max() < 1e-6
+    assert res.cartesian_error.max() < 1e-6
+    assert res.t[-1] == pytest.approx(3.0)
+
+
+def test_record_is_consistent(irb120, plant3):
+    res = simulate(plant3, PIDComputedTorque(irb120), quintic())
+    np.testing.assert_allclose(res.e, res.q_ref - res.q)
+    k = 123
+    qdd = pin.aba(plant3.model, plant3.data, res.q[k], res.qd[k], res.tau[k])
+    np.testing.assert_allclose(res.qdd[k], qdd, atol=1e-9)
+    data = plant3.model.createData()
+    pin.framesForwardKinematics(plant3.model, data, res.q[k])
+    np.testing.assert_allclose(res.p[k], data.oMf[plant3.tool_frame_id].translation, atol=1e-12)
+
+
+def test_rk4_order(irb120, plant3):
+    chk = rk4_order_check(plant3, lambda: PIDComputedTorque(irb120), quintic(), 1.0, 0.02)
+    assert 3.5 < chk.observed_order < 4.6
+
+
+def test_rk4_order_adaptive(irb120, plant3):
+    # A gentle Gamma keeps every bound inactive (an active bound is non-smooth and lowers the order).
+    g = [0.1, 5e-7, 5e-7, 5e-7, 5e-4]
+    chk = rk4_order_check(plant3, lambda: AdaptiveComputedTorque(irb120, gamma=g), quintic(), 0.5, 0.01)
+    assert 3.3 < chk.observed_order < 4.7
+
+
+def test_solve_ivp_agrees_with_rk4(irb120, plant3):
+    a = simulate(plant3, PIDComputedTorque(irb120), quintic(), 1.0, 0.01)
+    b = simulate(plant3, PIDComputedTorque(irb120), quintic(), 1.0, 0.01, integrator="DOP853")
+    np.testing.assert_allclose(a.q, b.q, atol=5e-6)  # RK4 at h = 0.01: ~1e-6 (order check)
+
+
+def test_estimates_never_leave_forced_active_bound(irb120, plant3):
+    # The true mass (3.844 kg) lies above the upper bound: the bound must become active and hold.
+    b = Bounds.create([0.0, 1e-4, 1e-4, 1e-4, -0.21], [2.0, 0.012, 0.009, 0.009, 0.11],
+                      ("m6", "I6xx", "I6yy", "I6zz", "r6z"))
+    c = AdaptiveComputedTorque(irb120, bounds=b)
+    res = simulate(plant3, c, sines(), h=0.002)
+    est = res.estimates
+    assert np.all(est >= b.lower) and np.all(est <= b.upper)
+    at_bound = est[:, 0] == 2.0
+    assert at_bound.sum() > 50  # active for a long time, never exceeded
+
+
+def test_adaptive_simulation_learns_mass(irb120, plant3):
+    res = simulate(plant3, AdaptiveComputedTorque(irb120), sines(), h=0.002)
+    assert abs(res.estimates[-1, 0] - 3.844) < 0.3
+    assert abs(res.estimates[0, 0] - 0.844) < 1e-12
+
+
+def test_bad_h(irb120, plant3):
+    c = PIDComputedTorque(irb120)
+    for h in (0.0, -0.01, float("nan")):
+        with pytest.raises(InvalidParameter, match="h must be"):
+            simulate(plant3, c, quintic(), h=h)
+    with pytest.raises(InvalidParameter, match="too large for the gains"):
+        simulate(plant3, c, quintic(), h=0.5)
+    stiff = PIDComputedTorque(irb120, gains=PIDGains.create(6, 250000, 1000, 20))
+    with pytest.raises(InvalidParameter, match="too large for the gains"):
+        simulate(plant3, stiff, quintic(), h=0.01)
+
+
+def test_adaptive_h_too_large_for_adaptation(irb120, plant3):
+    with pytest.raises(InvalidParameter, match="too large for the gains"):
+        simulate(plant3, AdaptiveComputedTorque(irb120), sines(), h=0.01)
+
+
+def test_trajectory_too_short(irb120, plant3):
+    with pytest.raises(InvalidParameter, match="shorter than the requested time"):
+        simulate(plant3, PIDComputedTorque(irb120), quintic(), t_final=5.0)
+
+
+def test_divergence_keeps_partial(irb120, plant3):
+    # A controller whose model has a wrong sign of gravity runs away.
+    wrong = pin.Model(irb120.model)
+    wrong.gravity.linear = -wrong.gravity.linear * 20
+    from dataclasses import replace
+
+    bad = replace(irb120, model=wrong, data=wrong.createData())
+    with pytest.raises(SimulationDiverged) as info:
+        simulate(plant3, PIDComputedTorque(bad, tau_max=np.full(6, np.inf)), quintic(), h=0.01)
+    ex = info.value
+    assert 0.0 < ex.time < 3.0
+    assert ex.partial is not None and ex.partial.diverged
+    assert ex.time - 0.01 - 1e-9 <= ex.partial.t[-1] <= ex.time
+    assert "diverged at t =" in str(ex)
+
+
+def test_adaptive_h_rejected_where_rk4_does_not_resolve_the_loop(irb120, plant3):
+    # h = 0.004 s is RK4-stable for this loop (omega h < 2.8) but not accurate (omega h > 1): rejected.
+    c = AdaptiveComputedTorque(irb120)
+    ref = np.array([sines().at(t) for t in np.linspace(0, 4, 41)])
+    w = 1.0 / c.max_step_along(ref)
+    assert 0.004 * w > 1.0 > 0.002 * w
+    with pytest.raises(InvalidParameter, match="omega h <= 1"):
+        simulate(plant3, c, sines(), h=0.004)
