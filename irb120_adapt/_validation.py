@@ -11,6 +11,13 @@ from .exceptions import InvalidInput, InvalidRotation
 ROTATION_TOLERANCE = 1e-6
 
 
+def frozen_array(x: npt.ArrayLike) -> np.ndarray:
+    """A read-only float copy of x (for the array fields of frozen dataclasses)."""
+    arr = np.array(x, dtype=float)
+    arr.setflags(write=False)
+    return arr
+
+
 def as_vector(x: npt.ArrayLike, n: int, name: str) -> np.ndarray:
     """Return x as a finite float vector of length n or raise InvalidInput."""
     try:

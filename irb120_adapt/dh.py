@@ -19,15 +19,10 @@ import numpy as np
 import numpy.typing as npt
 
 from ._validation import as_vector
+from ._validation import frozen_array as _frozen
 from .exceptions import InvalidInput
 
 __all__ = ["DHChain", "dh_transform", "dh_link_transforms", "dh_forward", "dh_angles_from_q", "q_from_dh_angles"]
-
-
-def _frozen(x: npt.ArrayLike) -> np.ndarray:
-    arr = np.array(x, dtype=float)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True, eq=False)

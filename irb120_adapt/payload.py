@@ -19,6 +19,7 @@ import pinocchio as pin
 
 from . import thesis
 from ._validation import as_array, as_vector
+from ._validation import frozen_array as _frozen
 from .exceptions import NonPhysicalInertia, UnknownName
 from .inertia import principal_moments_violation
 
@@ -26,12 +27,6 @@ if TYPE_CHECKING:
     from .robot import Robot
 
 __all__ = ["Payload", "PayloadComparison", "composite_vs_thesis"]
-
-
-def _frozen(x: npt.ArrayLike) -> np.ndarray:
-    arr = np.array(x, dtype=float)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True, eq=False)

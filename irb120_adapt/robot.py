@@ -20,17 +20,12 @@ import pinocchio as pin
 
 from . import thesis
 from ._validation import as_vector
+from ._validation import frozen_array as _frozen
 from .dh import DHChain
 from .exceptions import InvalidInput, UnknownName
 from .payload import Payload
 
 __all__ = ["Robot", "load_irb120", "load_example_robot", "EXAMPLE_ROBOTS"]
-
-
-def _frozen(x: npt.ArrayLike) -> np.ndarray:
-    arr = np.array(x, dtype=float)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True, eq=False)

@@ -5,23 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from _support import random_states, rel_error
 
 from irb120_adapt import InvalidInput, Payload, load_example_robot, load_irb120
 from irb120_adapt import dynamics as dy
 
 N_STATES = 1000
-
-
-def _states(robot, n, seed):
-    rng = np.random.default_rng(seed)
-    q = np.array([robot.random_configuration(rng) for _ in range(n)])
-    v = rng.uniform(-2.0, 2.0, (n, robot.nv))
-    a = rng.uniform(-5.0, 5.0, (n, robot.nv))
-    return q, v, a
-
-
-def _rel(x, y):
-    return np.linalg.norm(x - y) / max(np.linalg.norm(y), 1e-300)
 
 
 @pytest.fixture(
@@ -37,7 +26,7 @@ def robot(request):
 
 def test_algorithms_agree_with_rnea(robot):
     """CRBA columns, nonlinear effects, gravity and Coriolis matrix against RNEA alone."""
-    Q, V, A = _states(robot, N_STATES, 1)
+    Q, V, A = random_states(robot, N_STATES, 1)
     worst = 0.0
     for q, v, a in zip(Q, V, A, strict=True):
         g = dy.rnea(robot, q, 0 * v, 0 * a)
@@ -47,17 +36,17 @@ def test_algorithms_agree_with_rnea(robot):
         C = dy.coriolis_matrix(robot, q, v)
         worst = max(
             worst,
-            _rel(M, M_rnea),
-            _rel(nle, dy.rnea(robot, q, v, 0 * a)),
-            _rel(dy.gravity_torque(robot, q), g),
-            _rel(C @ v, nle - g),
-            _rel(M @ a + nle, dy.rnea(robot, q, v, a)),
+            rel_error(M, M_rnea),
+            rel_error(nle, dy.rnea(robot, q, v, 0 * a)),
+            rel_error(dy.gravity_torque(robot, q), g),
+            rel_error(C @ v, nle - g),
+            rel_error(M @ a + nle, dy.rnea(robot, q, v, a)),
         )
     assert worst < 1e-10, worst
 
 
 def test_mass_matrix_symmetric_positive_definite(robot):
-    Q, _, _ = _states(robot, N_STATES, 2)
+    Q, _, _ = random_states(robot, N_STATES, 2)
     min_eig = np.inf
     for q in Q:
         M = dy.mass_matrix(robot, q)
@@ -68,7 +57,7 @@ def test_mass_matrix_symmetric_positive_definite(robot):
 
 def test_mdot_minus_2c_is_skew(robot):
     """dM/dt by central differences along the motion (independent of the Coriolis algorithm)."""
-    Q, V, _ = _states(robot, 200, 3)
+    Q, V, _ = random_states(robot, 200, 3)
     eps = 1e-6
     worst = 0.0
     for q, v in zip(Q, V, strict=True):
@@ -80,25 +69,27 @@ def test_mdot_minus_2c_is_skew(robot):
 
 
 def test_aba_inverts_rnea(robot):
-    Q, V, A = _states(robot, N_STATES, 4)
+    Q, V, A = random_states(robot, N_STATES, 4)
     worst = 0.0
     for q, v, a in zip(Q, V, A, strict=True):
         tau = dy.rnea(robot, q, v, a)
-        worst = max(worst, _rel(dy.aba(robot, q, v, tau), a))
-        worst = max(worst, _rel(np.linalg.solve(dy.mass_matrix(robot, q), tau - dy.nonlinear_effects(robot, q, v)), a))
+        worst = max(worst, rel_error(dy.aba(robot, q, v, tau), a))
+        worst = max(
+            worst, rel_error(np.linalg.solve(dy.mass_matrix(robot, q), tau - dy.nonlinear_effects(robot, q, v)), a)
+        )
     assert worst < 1e-9, worst
 
 
 def test_payload_changes_the_dynamics():
     r = load_irb120()
     r3 = r.with_payload(Payload.thesis("3kg"))
-    q, v, a = (x[0] for x in _states(r, 1, 5))
-    assert _rel(dy.rnea(r3, q, v, a), dy.rnea(r, q, v, a)) > 0.05
+    q, v, a = (x[0] for x in random_states(r, 1, 5))
+    assert rel_error(dy.rnea(r3, q, v, a), dy.rnea(r, q, v, a)) > 0.05
 
 
 def test_results_are_new_arrays():
     r = load_irb120()
-    (q1, q2), (v1, v2), (a1, a2) = _states(r, 2, 6)
+    (q1, q2), (v1, v2), (a1, a2) = random_states(r, 2, 6)
     calls = [
         (dy.mass_matrix, (q1,), (q2,)),
         (dy.nonlinear_effects, (q1, v1), (q2, v2)),
@@ -117,7 +108,7 @@ def test_results_are_new_arrays():
 
 def test_lists_and_other_dtypes_are_accepted():
     r = load_irb120()
-    q, v, a = (x[0] for x in _states(r, 1, 7))
+    q, v, a = (x[0] for x in random_states(r, 1, 7))
     np.testing.assert_array_equal(dy.rnea(r, list(q), tuple(v), a), dy.rnea(r, q, v, a))
     q32 = q.astype(np.float32)
     np.testing.assert_array_equal(dy.rnea(r, q32, v, a), dy.rnea(r, q32.astype(np.float64), v, a))
@@ -140,7 +131,7 @@ _FUNCS = {
 def test_every_non_finite_entry_is_caught_and_named(name, robot):
     """The fast path checks finiteness on the result: every NaN/inf input entry must reach it."""
     fn, argnames = _FUNCS[name]
-    base = [x[0] for x in _states(robot, 1, 8)][: len(argnames)]
+    base = [x[0] for x in random_states(robot, 1, 8)][: len(argnames)]
     base[0] = robot.random_configuration(np.random.default_rng(9))
     for k, argname in enumerate(argnames):
         for i in range(base[k].size):

@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 import pinocchio as pin
 import pytest
+from _support import random_states, rel_error
 
 from irb120_adapt import DHChain, InvalidInput, Payload, load_example_robot, load_irb120
 from irb120_adapt import lagrange_euler as le
@@ -25,23 +26,6 @@ UR5_DH = DHChain(
     sign=np.ones(6),
     T_base_dh0=np.diag([-1.0, -1.0, 1.0, 1.0]),
 )
-
-
-def _states(robot, n, seed):
-    rng = np.random.default_rng(seed)
-    q = np.array([robot.random_configuration(rng) for _ in range(n)])
-    v = rng.uniform(-2.0, 2.0, (n, robot.nv))
-    a = rng.uniform(-5.0, 5.0, (n, robot.nv))
-    return q, v, a
-
-
-def _rel(x, y):
-    return np.linalg.norm(x - y) / max(np.linalg.norm(y), 1e-300)
-
-
-@pytest.fixture(scope="module")
-def irb120():
-    return load_irb120()
 
 
 @pytest.fixture(scope="module")
@@ -142,7 +126,7 @@ def test_faithful_equals_vectorized(irb120_3kg):
 def _compare_with_pinocchio(robot, seed):
     arm = le.le_arm_from_robot(robot)
     model, data = robot.model, robot.data
-    Q, V, A = _states(robot, N_STATES, seed)
+    Q, V, A = random_states(robot, N_STATES, seed)
     worst = np.zeros(4)
     for q, v, a in zip(Q, V, A, strict=True):
         D, h, c = le.le_robot_terms(arm, q, v)
@@ -150,16 +134,16 @@ def _compare_with_pinocchio(robot, seed):
         worst = np.maximum(
             worst,
             [
-                _rel(D, pin.crba(model, data, q)),
-                _rel(h, pin.nonLinearEffects(model, data, q, v) - g),
-                _rel(c, g),
-                _rel(D @ a + h + c, pin.rnea(model, data, q, v, a)),
+                rel_error(D, pin.crba(model, data, q)),
+                rel_error(h, pin.nonLinearEffects(model, data, q, v) - g),
+                rel_error(c, g),
+                rel_error(D @ a + h + c, pin.rnea(model, data, q, v, a)),
             ],
         )
     assert np.all(worst < 1e-9), worst
     # the faithful loops on a few of the same states
     for q, v, a in zip(Q[:5], V[:5], A[:5], strict=True):
-        assert _rel(le.le_robot_torque(arm, q, v, a, faithful=True), pin.rnea(model, data, q, v, a)) < 1e-9
+        assert rel_error(le.le_robot_torque(arm, q, v, a, faithful=True), pin.rnea(model, data, q, v, a)) < 1e-9
 
 
 def test_irb120_matches_pinocchio(irb120):
@@ -177,11 +161,11 @@ def test_ur5_matches_pinocchio(ur5):
 def test_printed_pseudo_inertia_does_not_match(irb120):
     """The digest's pitfall: eq. 3.6 as printed gives wrong dynamics."""
     arm = le.le_arm(irb120.dh, link_inertias_in_dh(), as_printed=True)
-    q, v, a = (x[0] for x in _states(irb120, 1, 5))
+    q, v, a = (x[0] for x in random_states(irb120, 1, 5))
     # move to robot coordinates by hand
     s = irb120.dh.sign
     D = le.le_terms(arm, irb120.dh.theta_offset + s * q, s * v).D
-    assert _rel(s[:, None] * D * s, pin.crba(irb120.model, irb120.data, q)) > 1e-2
+    assert rel_error(s[:, None] * D * s, pin.crba(irb120.model, irb120.data, q)) > 1e-2
 
 
 # ---- eq. 6.3: the two-link planar arm -----------------------------------------------------
@@ -231,8 +215,8 @@ def test_wrong_dh_chain_is_rejected(ur5):
     # the same turn moved into theta1's offset describes the same arm, with the same dynamics
     offset = dataclasses.replace(unturned, theta_offset=np.array([np.pi, 0, 0, 0, 0, 0]))
     arm = le.le_arm_from_robot(dataclasses.replace(ur5, dh=offset))
-    q, v, a = (x[0] for x in _states(ur5, 1, 2))
-    assert _rel(le.le_robot_torque(arm, q, v, a), pin.rnea(ur5.model, ur5.data, q, v, a)) < 1e-9
+    q, v, a = (x[0] for x in random_states(ur5, 1, 2))
+    assert rel_error(le.le_robot_torque(arm, q, v, a), pin.rnea(ur5.model, ur5.data, q, v, a)) < 1e-9
 
 
 def test_chain_length_mismatch():
@@ -246,7 +230,7 @@ def test_chain_length_mismatch():
 
 
 @pytest.mark.parametrize("fn", [le.le_terms, le.le_terms_faithful])
-def test_bad_states(fn):
+def test_badrandom_states(fn):
     arm = le.two_link_planar_arm(1.0, 1.0, 1.0)
     with pytest.raises(InvalidInput, match=r"theta must have shape \(2,\)"):
         fn(arm, [0.0, 0.0, 0.0], [0.0, 0.0])

@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 import pinocchio as pin
 import pytest
+from _support import random_states, rel_error
 
 from irb120_adapt import (
     InvalidInput,
@@ -24,34 +25,12 @@ from irb120_adapt.thesis import PARAMETERS_TRUE
 N_STATES = 1000
 
 
-def _states(robot, n, seed):
-    rng = np.random.default_rng(seed)
-    q = np.array([robot.random_configuration(rng) for _ in range(n)])
-    v = rng.uniform(-2.0, 2.0, (n, robot.nv))
-    a = rng.uniform(-5.0, 5.0, (n, robot.nv))
-    return q, v, a
-
-
-def _rel(x, y):
-    return np.linalg.norm(x - y) / max(np.linalg.norm(y), 1e-300)
-
-
 def _general_payload(seed):
     """A payload with an off-axis centre of mass and a full inertia tensor."""
     rng = np.random.default_rng(seed)
     R = pin.exp3(rng.normal(size=3))
     I_C = R @ np.diag([0.004, 0.006, 0.008]) @ R.T
     return Payload(1.7, rng.uniform(-0.05, 0.05, 3), I_C)
-
-
-@pytest.fixture(scope="module")
-def irb120():
-    return load_irb120()
-
-
-@pytest.fixture(scope="module")
-def ur5():
-    return load_example_robot("ur5")
 
 
 # ---- building blocks ---------------------------------------------------------------------
@@ -76,9 +55,9 @@ def test_full_regressor_times_parameters_is_rnea(name):
         robot = robot.with_payload(Payload.thesis("3kg"))
     pi = rg.dynamic_parameters(robot)
     assert pi.shape == (60,)
-    Q, V, A = _states(robot, N_STATES, 20)
+    Q, V, A = random_states(robot, N_STATES, 20)
     worst = max(
-        _rel(rg.joint_torque_regressor(robot, q, v, a) @ pi, dy.rnea(robot, q, v, a))
+        rel_error(rg.joint_torque_regressor(robot, q, v, a) @ pi, dy.rnea(robot, q, v, a))
         for q, v, a in zip(Q, V, A, strict=True)
     )
     assert worst < 1e-12, worst
@@ -103,7 +82,7 @@ def _plants(robot):
 def test_sets_reproduce_the_torque_exactly(robot_name):
     robot = load_irb120() if robot_name == "irb120" else load_example_robot("ur5")
     sets = {name: rg.parameter_set(robot, name) for name in rg.PARAMETER_SETS}
-    Q, V, A = _states(robot, N_STATES, 21)
+    Q, V, A = random_states(robot, N_STATES, 21)
     for plant, exact_for in _plants(robot):
         for name in exact_for:
             ps = sets[name]
@@ -113,9 +92,9 @@ def test_sets_reproduce_the_torque_exactly(robot_name):
             for q, v, a in zip(Q, V, A, strict=True):
                 W = ps.regressor(q, v, a)
                 tau = dy.rnea(plant, q, v, a)
-                worst = max(worst, _rel(ps.known_torque(q, v, a) + W @ theta, tau))
+                worst = max(worst, rel_error(ps.known_torque(q, v, a) + W @ theta, tau))
                 if plant is not robot:
-                    worst_payload = max(worst_payload, _rel(W @ d_theta, tau - dy.rnea(robot, q, v, a)))
+                    worst_payload = max(worst_payload, rel_error(W @ d_theta, tau - dy.rnea(robot, q, v, a)))
             assert worst < 1e-12, (name, worst)
             assert worst_payload < 1e-11, (name, worst_payload)
 
@@ -123,8 +102,10 @@ def test_sets_reproduce_the_torque_exactly(robot_name):
 def test_thesis5_cannot_represent_an_off_axis_payload(irb120):
     ps = rg.parameter_set(irb120, "thesis5")
     plant = irb120.with_payload(_general_payload(2))
-    q, v, a = (x[0] for x in _states(irb120, 1, 22))
-    assert _rel(ps.known_torque(q, v, a) + ps.regressor(q, v, a) @ ps.theta_of(plant), dy.rnea(plant, q, v, a)) > 1e-3
+    q, v, a = (x[0] for x in random_states(irb120, 1, 22))
+    assert (
+        rel_error(ps.known_torque(q, v, a) + ps.regressor(q, v, a) @ ps.theta_of(plant), dy.rnea(plant, q, v, a)) > 1e-3
+    )
 
 
 def test_known_torque_is_robot_without_last_link(irb120):
@@ -132,7 +113,7 @@ def test_known_torque_is_robot_without_last_link(irb120):
     model = pin.Model(irb120.model)
     model.inertias[6] = pin.Inertia.Zero()
     data = model.createData()
-    for q, v, a in zip(*_states(irb120, 20, 23), strict=True):
+    for q, v, a in zip(*random_states(irb120, 20, 23), strict=True):
         np.testing.assert_allclose(ps.known_torque(q, v, a), pin.rnea(model, data, q, v, a), rtol=1e-13, atol=1e-13)
 
 
@@ -140,10 +121,10 @@ def test_set_outside_part_stays_in_known_torque(ur5):
     """ee_link's x axis is wrist_3's y: the nominal centre of mass is off F's z axis, not in thesis5."""
     ps = rg.parameter_set(ur5, "thesis5", frame="ee_link")
     plant = ur5.with_payload(Payload.sphere(2.0, 0.04, (0.0, 0.0, 0.05)), frame="ee_link")
-    for q, v, a in zip(*_states(ur5, 50, 24), strict=True):
+    for q, v, a in zip(*random_states(ur5, 50, 24), strict=True):
         for r in (ur5, plant):
             tau = ps.known_torque(q, v, a) + ps.regressor(q, v, a) @ ps.theta_of(r)
-            assert _rel(tau, dy.rnea(r, q, v, a)) < 1e-12
+            assert rel_error(tau, dy.rnea(r, q, v, a)) < 1e-12
     assert np.abs(ps.known_torque(q, v, a) - dy.rnea(dataclasses.replace(ur5), q, v, a)).max() > 0  # not trivial
 
 
@@ -200,7 +181,7 @@ def test_estimated_model_is_exact(irb120, name):
     I = ps.last_link_inertia(theta)
     np.testing.assert_allclose(I.toDynamicParameters(), plant.model.inertias[6].toDynamicParameters(), atol=1e-14)
     twin = ps.robot_with(theta)
-    for q, v, _ in zip(*_states(irb120, 50, 31), strict=True):
+    for q, v, _ in zip(*random_states(irb120, 50, 31), strict=True):
         M, H = ps.estimated_terms(q, v, theta)
         np.testing.assert_allclose(M, dy.mass_matrix(plant, q), rtol=1e-13, atol=1e-15)
         np.testing.assert_allclose(H, dy.nonlinear_effects(plant, q, v), rtol=1e-13, atol=1e-13)
@@ -234,7 +215,7 @@ def test_finite_regressor_differs_only_in_r6z(irb120):
         pp = ps.to_physical(ps.theta_nominal) if p is None else p
         m, rz = pp[0], pp[4]
         rel_r6z = []
-        for q, v, a in zip(*_states(irb120, 100, 40), strict=True):
+        for q, v, a in zip(*random_states(irb120, 100, 40), strict=True):
             W = ps.regressor(q, v, a)
             analytic = W @ ps.physical_jacobian(pp)
             finite = ps.finite_regressor(q, v, a, p)
@@ -242,20 +223,20 @@ def test_finite_regressor_differs_only_in_r6z(irb120):
             np.testing.assert_allclose(
                 finite[:, 4] - analytic[:, 4], m * (1 - 2 * rz) * (W[:, 2] + W[:, 3]), atol=1e-11
             )
-            rel_r6z.append(_rel(finite[:, 4], analytic[:, 4]))
+            rel_r6z.append(rel_error(finite[:, 4], analytic[:, 4]))
         assert np.median(rel_r6z) > 0.3  # not a rounding effect: the r6z column is off by tens of percent
 
 
 def test_finite_regressor_full10_differs_in_the_centre_of_mass(irb120):
     ps = rg.parameter_set(irb120, "full10")
-    q, v, a = (x[0] for x in _states(irb120, 1, 41))
+    q, v, a = (x[0] for x in random_states(irb120, 1, 41))
     p = ps.to_physical(ps.theta_nominal)
     analytic = ps.regressor(q, v, a) @ ps.physical_jacobian(p)
     finite = ps.finite_regressor(q, v, a)
     np.testing.assert_allclose(
         finite[:, [0, 4, 5, 6, 7, 8, 9]], analytic[:, [0, 4, 5, 6, 7, 8, 9]], rtol=1e-9, atol=1e-11
     )
-    assert _rel(finite[:, 1:4], analytic[:, 1:4]) > 0.1
+    assert rel_error(finite[:, 1:4], analytic[:, 1:4]) > 0.1
 
 
 # ---- bad input -------------------------------------------------------------------------------

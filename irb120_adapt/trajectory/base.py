@@ -22,6 +22,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
+from .._validation import frozen_array
 from ..exceptions import InvalidInput, InvalidParameter
 
 __all__ = ["Trajectory", "JointEvaluator", "PoseEvaluator"]
@@ -36,11 +37,7 @@ TIME_TOLERANCE = 1e-9
 
 
 def _frozen(x: npt.ArrayLike | None) -> Any:
-    if x is None:
-        return None
-    arr = np.array(x, dtype=float)
-    arr.setflags(write=False)
-    return arr
+    return None if x is None else frozen_array(x)
 
 
 @dataclass(frozen=True, eq=False)

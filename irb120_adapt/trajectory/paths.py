@@ -22,6 +22,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from .._validation import as_se3, as_vector
+from .._validation import frozen_array as _frozen
 from ..exceptions import InvalidParameter
 
 __all__ = ["ParametricPath", "LinePath", "HelixPath"]
@@ -62,12 +63,6 @@ class ParametricPath(Protocol):
     def d2(self, t: npt.ArrayLike) -> np.ndarray:
         """d^2 r/dt^2, shape as :meth:`point`."""
         ...
-
-
-def _frozen(x: np.ndarray) -> np.ndarray:
-    x = np.array(x, dtype=float)
-    x.setflags(write=False)
-    return x
 
 
 @dataclass(frozen=True, eq=False)
