@@ -22,6 +22,10 @@ __all__ = [
     "SingularConfiguration",
     "SimulationDiverged",
     "UnsupportedRobot",
+    "MissingDependency",
+    "MissingFile",
+    "InvalidResultFile",
+    "PortInUse",
 ]
 
 
@@ -119,3 +123,30 @@ class SimulationDiverged(Irb120AdaptError, RuntimeError):
 class UnsupportedRobot(InvalidInput):
     """An algorithm does not support this robot (for example the analytic
     IK of an arm without a D-H description of the IRB120 geometry class)."""
+
+
+class MissingDependency(Irb120AdaptError, ImportError):
+    """An optional package (meshcat) is not installed; the message has the pip command."""
+
+
+class MissingFile(Irb120AdaptError, FileNotFoundError):
+    """A file or folder the caller named (result file, mesh folder) does not exist."""
+
+
+class InvalidResultFile(InvalidInput):
+    """A file exists but is not a playback result (wrong format or missing arrays)."""
+
+
+class PortInUse(Irb120AdaptError, OSError):
+    """The requested TCP port of the live viewer is already taken.
+
+    Attributes:
+        port: The port asked for.
+    """
+
+    def __init__(self, message: str, port: int):
+        super().__init__(message)
+        self.port = int(port)
+
+    def __str__(self) -> str:
+        return str(self.args[0])

@@ -377,7 +377,7 @@ def test_port_in_use_is_a_typed_error(irb120, busy_port, which):
 
 
 def test_port_taken_after_the_check_is_still_a_typed_error(irb120, busy_port, monkeypatch):
-    monkeypatch.setattr(viz, "_check_port_free", lambda *args: None)
+    monkeypatch.setattr(viz.live, "_check_port_free", lambda *args: None)
     with pytest.raises(viz.PortInUse, match="already in use"):
         viz.serve(irb120, port=busy_port)
 

@@ -1,0 +1,77 @@
+"""What every part of the viewer shares: constants, the lazy meshcat import, file headers and atomic writes."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+import warnings
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+from ..exceptions import MissingDependency
+
+#: Animation frame rate of the exported playback [frames/s].
+DEFAULT_FPS = 30.0
+#: Most points drawn per tool path (longer paths are decimated uniformly).
+MAX_PATH_POINTS = 2000
+#: Where the visual meshes sit inside a checkout of ``abb_irb120_support``.
+IRB120_MESH_SUBDIR = Path("meshes") / "irb120_3_58" / "visual"
+#: Density of a payload sphere whose size is not otherwise known (steel) [kg/m^3].
+STEEL_DENSITY = 7850.0
+
+_DESIRED_COLOR = 0x00A000
+_ACTUAL_COLOR = 0xD000D0
+_PAYLOAD_COLOR = 0x606070
+_OVERLAYS = "overlays"
+
+
+def _meshcat() -> Any:
+    try:
+        with warnings.catch_warnings():  # meshcat 0.3 imports pyzmq's deprecated ioloop module
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import meshcat
+            import meshcat.animation  # noqa: F401
+            import meshcat.geometry  # noqa: F401
+    except ImportError as exc:
+        raise MissingDependency("irb120_adapt.viz needs meshcat (>= 0.3.2): pip install meshcat") from exc
+    return meshcat
+
+
+def _versions() -> str:
+    """The package versions that make a file, for its header."""
+    import importlib.metadata
+
+    out = []
+    for dist in ("irb120_adapt", "meshcat", "pin", "numpy"):
+        try:
+            out.append(f"{dist} {importlib.metadata.version(dist)}")
+        except importlib.metadata.PackageNotFoundError:
+            out.append(f"{dist} (not installed)")
+    return ", ".join(out)
+
+
+@contextlib.contextmanager
+def _atomic_file(path: Path, suffix: str = ".tmp") -> Iterator[str]:
+    """A temporary file next to ``path`` (parents created) to write in the block.
+
+    It replaces ``path`` when the block ends normally and is removed when it raises,
+    so ``path`` is never left half written. ``suffix`` ends the temporary name.
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def _write_atomic(path: Path, text: str) -> Path:
+    with _atomic_file(path) as tmp:
+        Path(tmp).write_text(text, encoding="utf-8")
+    return path

@@ -1,0 +1,119 @@
+"""The ``irb120-adapt playback RESULT [--serve] [--html OUT]`` command: arguments and what they run."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from ..exceptions import InvalidInput, Irb120AdaptError
+from ._common import DEFAULT_FPS
+from .live import serve as _serve  # playback's ``serve`` flag shadows the name
+from .results import _load
+from .scene import export_html
+
+
+def add_playback_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Add the ``playback`` arguments to ``parser`` (for a CLI sub-command)."""
+    add = parser.add_argument
+    add("result", type=Path, help="result file: .npz with t [s] and q [rad]; optional q_ref, p_tool, p_tool_ref")
+    add("--html", type=Path, metavar="OUT", help="write a self-contained HTML playback to OUT")
+    add("--serve", action="store_true", help="start the live Meshcat server, print its URL, run until Ctrl-C")
+    add("--port", type=int, default=None, help="HTTP port of the live server (default: first free from 7000)")
+    add("--host", default="127.0.0.1", help="interface of the live server (default 127.0.0.1)")
+    add("--open", action="store_true", help="open the live viewer in the default browser")
+    add("--fps", type=float, default=DEFAULT_FPS, help=f"animation frame rate [frames/s] (default {DEFAULT_FPS:g})")
+    add("--mesh-dir", type=Path, default=None, help="folder of real link meshes (abb_irb120_support)")
+    return parser
+
+
+def playback(
+    result: Path | str,
+    *,
+    html: Path | str | None = None,
+    serve: bool = False,
+    port: int | None = None,
+    host: str = "127.0.0.1",
+    open_browser: bool = False,
+    fps: float = DEFAULT_FPS,
+    mesh_dir: Path | str | None = None,
+    out: Any = None,
+) -> int:
+    """Play a result file: write a static HTML file and/or serve it live until Ctrl-C.
+
+    Args:
+        result: The ``.npz`` result (format in :mod:`irb120_adapt.viz`).
+        html: Write a self-contained HTML playback here. Without ``html`` and
+            ``serve`` it goes next to the result (``RESULT.html``).
+        serve: Start the live Meshcat server, print its URL, block until Ctrl-C.
+        port: HTTP port of the live server (default the first free from 7000).
+        host: Interface of the live server.
+        open_browser: Open the live viewer in the default browser.
+        fps: Animation frame rate [frames/s].
+        mesh_dir: Folder of real link meshes.
+        out: Stream for the messages (default stdout).
+
+    Returns:
+        0. Errors are raised as typed exceptions (MissingFile, InvalidResultFile,
+        PortInUse, MissingDependency).
+    """
+    out = sys.stdout if out is None else out
+    result = Path(result)
+    robot, pb = _load(result)
+    target = Path(html) if html is not None else (None if serve else result.with_suffix(".html"))
+    if target is not None:
+        start = time.perf_counter()
+        written = export_html(robot, pb, target, fps=fps, mesh_dir=mesh_dir)
+        kb = written.stat().st_size / 1024
+        took = time.perf_counter() - start
+        print(f"wrote {written} ({kb:.0f} kB, {pb.duration:.2f} s of motion, in {took:.2f} s)", file=out)
+    if serve:
+        live = _serve(robot, host=host, port=port, open_browser=open_browser, mesh_dir=mesh_dir)
+        live.play(pb, fps=fps)
+        print(f"Meshcat playback at {live.url}  (Ctrl-C to stop)", file=out, flush=True)
+        live.wait()
+    return 0
+
+
+def run_playback(args: argparse.Namespace, out: Any = None) -> int:
+    """:func:`playback` for arguments parsed by :func:`add_playback_arguments`."""
+    return playback(
+        args.result,
+        html=args.html,
+        serve=args.serve,
+        port=args.port,
+        host=args.host,
+        open_browser=args.open,
+        fps=args.fps,
+        mesh_dir=args.mesh_dir,
+        out=out,
+    )
+
+
+def playback_main(argv: Sequence[str] | str | os.PathLike[str] | None = None, **options: Any) -> int:
+    """``irb120-adapt playback RESULT [--serve] [--html OUT] ...``; returns the exit status.
+
+    Args:
+        argv: Command-line arguments (default ``sys.argv[1:]``); they are
+            parsed by :func:`add_playback_arguments`, and a typed error is
+            printed as ``error: ...`` with exit status 2. A single path
+            instead, with keyword ``options``, calls :func:`playback` directly
+            and lets its typed errors propagate.
+        **options: Keyword arguments of :func:`playback` (with a path only).
+    """
+    if isinstance(argv, (str, os.PathLike)):
+        return playback(Path(argv), **options)
+    if options:
+        raise InvalidInput(f"playback_main takes keyword options only with a result path, got {sorted(options)}")
+    parser = argparse.ArgumentParser(prog="irb120-adapt playback", description="Play a result in Meshcat.")
+    add_playback_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run_playback(args)
+    except Irb120AdaptError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
