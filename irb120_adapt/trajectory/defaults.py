@@ -17,8 +17,7 @@ turns about its own axis.
   back ``THESIS_JOINT_END_Q_DEG``: joint 5 goes from 112 to 30 deg without
   crossing the wrist singularity (front/below/down would need q5 = -30 deg).
   Joints move by 118, 46, 39, 90, 82 and 122 deg (joint 6 ends at -210 deg,
-  the representative of 150 deg nearest its start). Joint 1 turns 118 deg, joint 2 46 deg, joint 3 39
-  deg, joint 4 90 deg, joint 5 82 deg, joint 6 238 deg.
+  the representative of 150 deg nearest its start).
 - :func:`thesis_cartesian_line` (S1, S2): the tool0 origin on a 0.61 m line
   across the front of the robot, rising 0.15 m, in 3 s with 0.6 s ramps; the
   tool starts pointing down and ends tilted 45 deg forward and turned 150
