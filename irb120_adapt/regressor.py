@@ -192,6 +192,39 @@ class ParameterSet:
         """Number of parameters."""
         return len(self.names)
 
+    @property
+    def last_joint(self) -> int:
+        """Index of the last joint, whose body the set's parameters belong to."""
+        return int(self._cols.stop // 10)
+
+    @property
+    def joint_map(self) -> tuple[np.ndarray, np.ndarray]:
+        """The constant affine map ``pi_joint = G @ theta + b`` to the last body's ten dynamic parameters.
+
+        ``pi_joint`` is in the last joint frame, Pinocchio's order
+        (:data:`DYNAMIC_PARAMETER_NAMES`; the input of ``pin.Inertia.FromDynamicParameters``).
+
+        Returns:
+            ``(G (10, size), b (10,))``, read-only; b is the part of the nominal
+            last link outside the set (zero on the IRB120).
+        """
+        return self._W_map, self._pi_fixed_joint
+
+    def contracted_regressor(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """``W(q, v, a)^T y`` without forming the whole regressor, (size,). No input checks (hot path).
+
+        The last body's torque on the joints is ``J^T Y_b(v_b, a_b) pi`` with J its
+        joint Jacobian and ``Y_b`` its body regressor (both local), so
+        ``W^T y = G^T Y_b^T (J y)``: one RNEA for the body's velocity and
+        acceleration (with gravity), the body regressor and the Jacobian, instead
+        of the ``nv x 10 n`` joint-torque regressor.
+        """
+        model, data = self._robot.model, self._robot.data
+        j = self.last_joint
+        Jy = pin.computeJointJacobian(model, data, q, j).dot(y)  # local frame of joint j
+        pin.rnea(model, data, q, v, a)
+        return Jy.dot(pin.jointBodyRegressor(model, data, j)).dot(self._W_map)
+
     # ---- checks ------------------------------------------------------------------
 
     def _state(self, q: Any, v: Any, a: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -262,6 +295,12 @@ class ParameterSet:
             NonPhysicalInertia: negative mass.
         """
         pa = as_vector(p, self.size, "p")
+        if self.name == "thesis5":  # the closed form of the line below
+            m, rz = pa[0], pa[4]
+            if m < 0.0:
+                raise NonPhysicalInertia(f"mass must be >= 0 kg, got {m:.6g}")
+            mr2 = m * rz * rz
+            return np.array([m, m * rz, pa[1] + mr2, pa[2] + mr2, pa[3]])
         return self._select.T @ _physical_inertia(self.name, pa).toDynamicParameters()
 
     def to_physical(self, theta: npt.ArrayLike) -> np.ndarray:

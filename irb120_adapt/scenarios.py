@@ -22,13 +22,18 @@ the condition number of its Gamma-scaled excitation (:func:`excitation`).
 
 **Step (S3, S4).** RK4 with h = :data:`ADAPTIVE_STEP` = 0.002 s, not the
 thesis's 0.01 s. With the thesis's Gamma (eq. 5.38) and this model the
-adaptation loop of eq. 5.41 runs at ~330 rad/s at the nominal estimate and
+adaptation loop of eq. 5.41 runs at ~400 rad/s at the nominal estimate and
 ~630 rad/s at the 3 kg composite (:func:`excitation` reports both): h = 0.01 s
-(omega h = 3.3) is outside RK4's stability region, and h = 0.004 s (omega h
-~ 1.3-2.5) is stable but inaccurate -- it biased the 3 kg estimates (mass
-+3.7 %, r6z -6.7 mm) where h = 0.002 s and h = 0.001 s agree to 0.01 %. The
+(omega h = 4) is outside RK4's stability region. ``simulate`` checks omega h
+<= 1 before the run at the initial estimate, and after it along the reference
+at the estimates the run visited (warning beyond omega h = 2; recorded in
+``SimResult.info["adaptation_omega_h"]``, ~1.26 for S3 3 kg). Measured on
+S3 3 kg over two legs (tests/test_simulation.py): h = 0.002 s agrees with
+h = 0.001 s and 0.0005 s to < 0.001 % in the final mass and < 0.001 mm in r6z,
+with RK4's order; h = 0.004 s (omega h 1.6 at the start, ~2.5 at the
+composite) is off by +11 % in mass. The
 thesis's h is still available: ``run_scenario("S3", h=0.01, gamma=...)`` with
-Gamma scaled by (1 / (omega 0.01))^2 ~ 0.09 so that omega h <= 1
+Gamma scaled by (1 / (omega 0.01))^2 ~ 0.06 so that omega h <= 1
 (:func:`~irb120_adapt.simulation.simulate` rejects an unresolved loop),
 at the price of a ~10 times slower convergence.
 """
@@ -42,7 +47,7 @@ from typing import Any
 import numpy as np
 
 from . import thesis
-from .control.adaptive import AdaptiveComputedTorque, LastLinkParameters
+from .control.adaptive import AdaptiveComputedTorque
 from .control.pid import PIDComputedTorque
 from .exceptions import InvalidParameter, UnknownName
 from .robot import Payload, Robot, load_irb120
@@ -128,11 +133,19 @@ def joint_cycles(traj: Trajectory, cycles: int) -> Trajectory:
         q, qd, qdd = traj.at(t0 + T - u)
         return q, -qd, qdd
 
+    def ev_many(times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        s = np.asarray(times, dtype=float) - t0
+        k = np.minimum(np.floor_divide(s, T), cycles - 1)
+        u = s - k * T
+        back = (k % 2) == 1
+        q, qd, qdd = traj.at_many(np.clip(t0 + np.where(back, T - u, u), traj.t0, traj.tf))
+        return q, np.where(back[:, None], -qd, qd), qdd
+
     n = int(round(cycles * T / traj.dt))
     ts = t0 + np.linspace(0.0, cycles * T, n + 1)
-    Q = [ev(float(t)) for t in ts]
-    return Trajectory(ts, np.array([x[0] for x in Q]), np.array([x[1] for x in Q]), np.array([x[2] for x in Q]),
-                      kind=traj.kind + f"x{cycles}", info={"cycles": cycles, "leg_duration": T}, evaluator=ev)
+    q, qd, qdd = ev_many(ts)
+    return Trajectory(ts, q, qd, qdd, kind=traj.kind + f"x{cycles}", info={"cycles": cycles, "leg_duration": T},
+                      evaluator=ev, batch_evaluator=ev_many)
 
 
 @dataclass(frozen=True, eq=False)
@@ -270,7 +283,7 @@ def run_scenario(
     exact = None
     perr = np.zeros((len(res), 0))
     if spec.controller == "adaptive" and parameter_set == "thesis5":
-        exact = LastLinkParameters(nominal).of_robot(plant)
+        exact = ctrl.estimate_of(plant)
         perr = res.estimates - exact
     summary = summarize(res, split, exact, pl if spec.controller == "adaptive" else "none")
     if spec.controller == "adaptive":

@@ -12,6 +12,15 @@ need a filtered estimate). Estimates are advanced with the controller's
 projected update and every stage state is kept in the box, so they never
 leave their bounds (see :mod:`irb120_adapt.control.projection`).
 
+The reference at every stage time is evaluated once before the loop
+(``Trajectory.at_many``, vectorized for the 4-3-4 moves), and the Cartesian
+record (forward kinematics of q and q_ref) is computed after it. For the
+adaptive controller the step is checked twice: before the run (omega h <= 1
+for the adaptation loop at the initial estimate along the reference) and
+after it (omega h at the estimates the run visited, which speed the loop up;
+a warning beyond the controller's ``adaptation_run_factor``, the value in
+``SimResult.info``); see :mod:`irb120_adapt.control.adaptive`.
+
 Optionally scipy's ``solve_ivp`` integrates the same right-hand side as a
 second, adaptive-step integrator.
 """
@@ -19,6 +28,7 @@ second, adaptive-step integrator.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
@@ -44,7 +54,8 @@ class Controller(Protocol):
 
     def initial_state(self) -> np.ndarray: ...
 
-    def stage_kernel(self, plant_model: Any) -> Callable[..., tuple[np.ndarray, np.ndarray]]: ...
+    def stage_kernel(self, plant_model: Any) -> Any:
+        """A :class:`irb120_adapt.control._kernel.StageKernel` (``prepare(R, A)``, ``run(x, c, dx)``)."""
 
     def state_bounds(self) -> tuple[np.ndarray, np.ndarray] | None: ...
 
@@ -129,7 +140,16 @@ def _check_controller(plant: Robot, controller: Any) -> None:
 
 
 def _reference_table(trajectory: Any, times: np.ndarray) -> np.ndarray:
-    """(len(times), 3, nv) of (q, qd, qdd) from the trajectory's exact evaluation."""
+    """(len(times), 3, nv) of (q, qd, qdd) from the trajectory's exact evaluation, in one call.
+
+    ``Trajectory.at_many`` evaluates all times at once where the trajectory
+    can (analytic 4-3-4 polynomials, their forth-and-back cycles); any other
+    object with ``at(t)`` is evaluated time by time.
+    """
+    many = getattr(trajectory, "at_many", None)
+    if many is not None:
+        q, qd, qdd = many(times)
+        return np.stack([q, qd, qdd], axis=1)
     out = np.empty((times.size, 3, trajectory.nv))
     for k, tk in enumerate(times):
         q, qd, qdd = trajectory.at(float(tk))
@@ -140,6 +160,39 @@ def _reference_table(trajectory: Any, times: np.ndarray) -> np.ndarray:
 def _steps(t0: float, t_final: float, h: float) -> int:
     n = int(math.floor((t_final - t0) / h + 1e-9))
     return max(n, 1)
+
+
+#: Reference samples at which the adaptation loop's frequency is evaluated before a run (the largest
+#: counts). On S3's 30-s reference 41 samples (0.75 s apart) found 97.4 % of the peak over a leg
+#: sampled every 2.5 ms; 101 samples find 99.99 %.
+STEP_CHECK_SAMPLES = 101
+#: Recorded states at which it is evaluated again after the run, with the estimates the run visited.
+RUN_CHECK_SAMPLES = 101
+
+
+def _check_run(controller: Any, rec: _Record, ref: np.ndarray, n: int, h: float) -> dict[str, Any]:
+    """The adaptation loop's largest omega h over the run, at the estimates it visited; warns beyond the limit.
+
+    The check before the run sees only the initial estimate, and the loop speeds up as the estimate
+    moves (with the thesis's Gamma, by ~1.6 from the nominal link to the 3 kg composite). Here the
+    frequency is evaluated like before the run, along the reference (``ref``: (n, 3, nv) at the
+    steps), but at each sample's estimate (the plant's own transient accelerations would only add
+    spikes of a few steps, which RK4 resolves).
+    """
+    over = getattr(controller, "max_frequency_over", None)
+    if over is None or n < 2:
+        return {}
+    nv = controller.nv
+    idx = np.unique(np.linspace(0, n - 1, RUN_CHECK_SAMPLES).astype(int))
+    r = ref[idx]
+    w = float(over(r[:, 0], r[:, 1], r[:, 2], rec.X[idx, 3 * nv:]))
+    limit = float(getattr(controller, "adaptation_run_factor", 2.0))
+    if w * h > limit:
+        warnings.warn(
+            f"the adaptation loop (eq. 5.41) reached {w:.4g} rad/s during the run, omega h = {w * h:.3g} > "
+            f"{limit:g} at h = {h:g} s: RK4 may not resolve it and the estimates may be biased; "
+            f"use h <= {limit / w:.3g} s (or a smaller Gamma)", RuntimeWarning, stacklevel=3)
+    return {"adaptation_omega_max": w, "adaptation_omega_h": w * h}
 
 
 def _check_step(controller: Any, trajectory: Any, h: float, t_end: float) -> None:
@@ -153,7 +206,7 @@ def _check_step(controller: Any, trajectory: Any, h: float, t_end: float) -> Non
         )
     along = getattr(controller, "max_step_along", None)
     if along is not None:
-        span = np.linspace(trajectory.t0, min(t_end, trajectory.tf), 41)
+        span = np.linspace(trajectory.t0, min(t_end, trajectory.tf), STEP_CHECK_SAMPLES)
         h_ad = float(along(_reference_table(trajectory, span)))
         if h > h_ad:
             raise InvalidParameter(
@@ -239,19 +292,24 @@ def simulate(
     R = np.zeros((ref.shape[0], size))  # reference rows [q_d, qd_d, 0, ...] of the stage kernel
     R[:, :nv], R[:, nv:2 * nv] = ref[:, 0], ref[:, 1]
     A = np.ascontiguousarray(ref[:, 2])
+    kernel = controller.stage_kernel(plant.model)
+    C = kernel.prepare(R, A)  # the kernel's per-stage reference rows, one batch product
     qa = ref[0, 0].copy() if q0 is None else np.asarray(q0, dtype=float).copy()
     va = ref[0, 1].copy() if qd0 is None else np.asarray(qd0, dtype=float).copy()
     if qa.shape != (nv,) or va.shape != (nv,) or not (np.all(np.isfinite(qa)) and np.all(np.isfinite(va))):
         raise InvalidInput(f"q0 and qd0 must be finite vectors of length {nv}")
     x = np.concatenate([qa, va, z0])
     vmax = np.where(np.isfinite(plant.v_max) & (plant.v_max > 0), plant.v_max, 100.0) * max_speed_factor
-    kernel = controller.stage_kernel(plant.model)
     zb = controller.state_bounds()
     bounded = zb is not None
     lo = np.concatenate([np.full(2 * nv, -np.inf), zb[0] if zb is not None else np.full(z0.size, -np.inf)])
     hi = np.concatenate([np.full(2 * nv, np.inf), zb[1] if zb is not None else np.full(z0.size, np.inf)])
     rec = _Record(n + 1, size, nv)
-    scale = np.concatenate([np.full(nv, 1.0 / max_error), 1.0 / vmax])  # of |e| and |qd| in the runaway test
+    # Runaway test |x - [q_ref, 0, ...]| * scale <= 1: |e| <= max_error, |qd| <= vmax; the zero
+    # scale of z still turns a NaN or inf there into NaN, which fails the test.
+    scale = np.concatenate([np.full(nv, 1.0 / max_error), 1.0 / vmax, np.zeros(z0.size)])
+    RZ = np.zeros_like(R)
+    RZ[:, :nv] = R[:, :nv]
     stride = 2 if integrator == "rk4" else 1
 
     def stop(k: int, xk: np.ndarray, why: str = "") -> None:
@@ -270,60 +328,79 @@ def simulate(
         raise SimulationDiverged(f"simulation diverged at t = {times[k]:.4g} s: {why}", float(times[k]), partial)
 
     if integrator == "rk4":
-        _rk4(kernel, x, R, A, n, h, lo, hi, bounded, rec, scale, stop, progress)
+        _rk4(kernel.run, x, C, RZ, n, h, lo, hi, bounded, rec, scale, stop, progress)
     else:
-        _solve_ivp(kernel, trajectory, times, x, R, A, rec, scale, stop, integrator, h, rtol, atol, lo, hi,
+        _solve_ivp(kernel, trajectory, times, x, C, RZ, rec, scale, stop, integrator, h, rtol, atol, lo, hi,
                    bounded)
     if progress is not None:
         progress(1.0)
-    return rec.result(n + 1, ref[::stride], times, plant, controller, h, integrator, False, "", trajectory)
+    res = rec.result(n + 1, ref[::stride], times, plant, controller, h, integrator, False, "", trajectory)
+    res.info.update(_check_run(controller, rec, ref[::stride], n + 1, h))
+    return res
 
 
-def _runaway(x: np.ndarray, r: np.ndarray, scale: np.ndarray) -> bool:
-    """True if |q_ref - q| > max_error or |qd| > vmax for a joint, or x is not finite (NaN fails every test)."""
-    nv = scale.size // 2
-    return not (float((np.abs(r[:nv] - x[:nv]) * scale[:nv]).max()) <= 1.0
-                and float((np.abs(x[nv:2 * nv]) * scale[nv:]).max()) <= 1.0 and math.isfinite(float(x.sum())))
+def _runaway(x: np.ndarray, rz: np.ndarray, scale: np.ndarray) -> bool:
+    """True if |q_ref - q| > max_error or |qd| > vmax for a joint, or x is not finite (NaN fails the test).
+
+    ``rz = [q_ref, 0, ...]``; ``scale = [1 / max_error, 1 / vmax, 0, ...]``.
+    """
+    return not (abs(x - rz) * scale).max() <= 1.0
 
 
-def _rk4(kernel: Any, x: np.ndarray, R: np.ndarray, A: np.ndarray, n: int, h: float, lo: np.ndarray,
+#: Steps between two runaway tests of the RK4 loop; a test covers every step since the last one (vectorized),
+#: so the first runaway step is found exactly, at most this many steps later.
+RUNAWAY_BLOCK = 16
+
+
+def _first_runaway(X: np.ndarray, RZ: np.ndarray, scale: np.ndarray, a: int, b: int) -> int | None:
+    """First k in [a, b) whose state X[k] fails :func:`_runaway` against RZ[k], or None."""
+    bad = ~((abs(X[a:b] - RZ[a:b]) * scale).max(axis=1) <= 1.0)
+    return a + int(np.argmax(bad)) if bad.any() else None
+
+
+def _rk4(run: Any, x: np.ndarray, C: np.ndarray, RZ: np.ndarray, n: int, h: float, lo: np.ndarray,
          hi: np.ndarray, bounded: bool, rec: _Record, scale: np.ndarray, stop: Callable[..., None],
          progress: Callable[[float], None] | None) -> None:
-    """Fixed-step RK4 (eq. 3.19-3.26) on the flat state; stage states are kept inside the box [lo, hi]."""
+    """Fixed-step RK4 (eq. 3.19-3.26) on the flat state.
+
+    ``run(x, C[i], dx)`` is the stage kernel; it keeps the estimates of a stage
+    state inside their box itself (on Python floats), so stage states are not
+    clipped here, and every step's state is. The runaway test runs on blocks of
+    :data:`RUNAWAY_BLOCK` recorded steps and stops at the first failing one.
+    """
     K = np.empty((4, x.size))
     k1, k2, k3, k4 = K
     w = (h / 6.0) * np.array([1.0, 2.0, 2.0, 1.0])
     hh = 0.5 * h
     X, DX, TAU, TAUC = rec.X, rec.DX, rec.tau, rec.tau_cmd
+    RZs = RZ[::2]  # the step rows
     every = max(n // 20, 1)
-    for k in range(n + 1):
-        i = 2 * k
-        if _runaway(x, R[i], scale):
-            stop(k, x)
-        tau, tau_cmd = kernel(x, R[i], A[i], k1)
-        X[k], DX[k], TAU[k], TAUC[k] = x, k1, tau, tau_cmd
-        if k == n:
-            break
-        xs = x + hh * k1
-        if bounded:
-            np.minimum(np.maximum(xs, lo, out=xs), hi, out=xs)
-        kernel(xs, R[i + 1], A[i + 1], k2)
-        xs = x + hh * k2
-        if bounded:
-            np.minimum(np.maximum(xs, lo, out=xs), hi, out=xs)
-        kernel(xs, R[i + 1], A[i + 1], k3)
-        xs = x + h * k3
-        if bounded:
-            np.minimum(np.maximum(xs, lo, out=xs), hi, out=xs)
-        kernel(xs, R[i + 2], A[i + 2], k4)
-        x = x + w @ K
-        if bounded:
-            np.minimum(np.maximum(x, lo, out=x), hi, out=x)
-        if progress is not None and k % every == 0:
-            progress(k / n)
+    start, check = 0, min(RUNAWAY_BLOCK - 1, n)
+    with np.errstate(all="ignore"):  # a runaway is reported by the test below, not by numpy warnings
+        for k in range(n + 1):
+            i = 2 * k
+            X[k] = x
+            if k == check:
+                bad = _first_runaway(X, RZs, scale, start, k + 1)
+                if bad is not None:
+                    stop(bad, X[bad].copy())
+                start, check = k + 1, min(k + RUNAWAY_BLOCK, n)
+            TAU[k], TAUC[k] = run(x, C[i], k1)
+            DX[k] = k1
+            if k == n:
+                break
+            c = C[i + 1]
+            run(x + hh * k1, c, k2)
+            run(x + hh * k2, c, k3)
+            run(x + h * k3, C[i + 2], k4)
+            x = x + w.dot(K)
+            if bounded:
+                np.minimum(np.maximum(x, lo, out=x), hi, out=x)
+            if progress is not None and k % every == 0:
+                progress(k / n)
 
 
-def _solve_ivp(kernel: Any, trajectory: Any, times: np.ndarray, x0: np.ndarray, R: np.ndarray, A: np.ndarray,
+def _solve_ivp(kernel: Any, trajectory: Any, times: np.ndarray, x0: np.ndarray, C: np.ndarray, RZ: np.ndarray,
                rec: _Record, scale: np.ndarray, stop: Callable[..., None], method: str,
                h: float, rtol: float, atol: float, lo: np.ndarray, hi: np.ndarray, bounded: bool) -> None:
     from scipy.integrate import solve_ivp
@@ -348,9 +425,9 @@ def _solve_ivp(kernel: Any, trajectory: Any, times: np.ndarray, x0: np.ndarray, 
         x = sol.y[:, k].copy()
         if bounded:  # a tolerance-controlled step may graze a bound: keep the record inside it
             np.minimum(np.maximum(x, lo, out=x), hi, out=x)
-        if _runaway(x, R[k], scale):
+        if _runaway(x, RZ[k], scale):
             stop(k, x)
-        tau, tau_cmd = kernel(x, R[k], A[k], dx)
+        tau, tau_cmd = kernel.run(x, C[k], dx)
         rec.X[k], rec.DX[k], rec.tau[k], rec.tau_cmd[k] = x, dx, tau, tau_cmd
     if sol.y.shape[1] < times.size:
         stop(sol.y.shape[1], sol.y[:, -1], f"solve_ivp stopped: {sol.message}")
@@ -387,25 +464,34 @@ class _Record:
         )
 
 
+def _tool_poses(model: Any, data: Any, fid: int, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Tool positions (N, 3) and rotations (N, 3, 3) of joint samples Q (FK of the tool frame only)."""
+    n = Q.shape[0]
+    p, R = np.full((n, 3), np.nan), np.full((n, 3, 3), np.nan)
+    fk, place = pin.forwardKinematics, pin.updateFramePlacement
+    for k in range(n):
+        qk = Q[k]
+        if math.isfinite(float(qk.sum())):
+            fk(model, data, qk)
+            T = place(model, data, fid)
+            p[k], R[k] = T.translation, T.rotation
+    return p, R
+
+
 def _cartesian(robot: Robot, q: np.ndarray, q_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Tool positions of q and q_ref and the orientation error angle, by forward kinematics."""
+    """Tool positions of q and q_ref and the orientation error angle, by forward kinematics after the run.
+
+    The angle of ``R_ref^T R`` is ``atan2(|vee(Rr - Rr^T)| / 2, (tr Rr - 1) / 2)``, accurate at
+    every angle (``arccos`` of the trace loses half the digits near 0), for all samples at once.
+    """
     model = robot.model
     data = model.createData()
     fid = robot.tool_frame_id
-    n = q.shape[0]
-    p, p_ref, ang = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n)
-    for k in range(n):
-        if not (np.all(np.isfinite(q[k]))):
-            p[k] = np.nan
-            ang[k] = np.nan
-            continue
-        pin.framesForwardKinematics(model, data, q[k])
-        T = data.oMf[fid]
-        p[k], R = T.translation, T.rotation.copy()
-        pin.framesForwardKinematics(model, data, q_ref[k])
-        Tr = data.oMf[fid]
-        p_ref[k] = Tr.translation
-        ang[k] = np.linalg.norm(pin.log3(Tr.rotation.T @ R))
+    p, R = _tool_poses(model, data, fid, q)
+    p_ref, R_ref = _tool_poses(model, data, fid, q_ref)
+    Rr = np.einsum("nji,njk->nik", R_ref, R)  # R_ref^T R
+    s = np.stack([Rr[:, 2, 1] - Rr[:, 1, 2], Rr[:, 0, 2] - Rr[:, 2, 0], Rr[:, 1, 0] - Rr[:, 0, 1]], axis=1)
+    ang = np.arctan2(0.5 * np.linalg.norm(s, axis=1), 0.5 * (np.trace(Rr, axis1=1, axis2=2) - 1.0))
     return p, p_ref, ang
 
 

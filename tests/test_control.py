@@ -7,10 +7,11 @@ import pinocchio as pin
 import pytest
 
 from irb120_adapt import InvalidParameter, Payload, thesis
-from irb120_adapt.control.adaptive import AdaptiveComputedTorque, LastLinkParameters, check_spr, default_bounds
+from irb120_adapt.control.adaptive import AdaptiveComputedTorque, check_spr, default_bounds, estimate_of
 from irb120_adapt.control.pid import PIDComputedTorque, PIDGains, check_routh
 from irb120_adapt.control.projection import Bounds, limit_increment, project_update
 from irb120_adapt.control.tuning import step_response, tuning_check
+from irb120_adapt.regressor import parameter_set
 
 
 # --- gains -----------------------------------------------------------------------------
@@ -147,55 +148,63 @@ def test_non_positive_psi_raises(irb120, psi):
 
 # --- adaptive: parameterization and regressor -------------------------------------------
 def test_exact_composite_matches_digest(irb120):
-    par = LastLinkParameters(irb120)
-    P = par.of_robot(irb120.with_payload(Payload.thesis("3kg")))
+    par = parameter_set(irb120)
+    P = estimate_of(par, irb120.with_payload(Payload.thesis("3kg")))
     np.testing.assert_allclose(P[1:4], [0.00984, 0.00861, 0.00368], atol=6e-6)
     assert P[0] == pytest.approx(3.844)
-    np.testing.assert_allclose(par.of_robot(irb120), thesis.PARAMETERS_TRUE["none"], atol=1e-12)
+    np.testing.assert_allclose(estimate_of(par, irb120), thesis.PARAMETERS_TRUE["none"], atol=1e-12)
 
 
 def test_regressor_is_exact_against_rnea(irb120, rng):
     c = AdaptiveComputedTorque(irb120)
     plant = irb120.with_payload(Payload.thesis("1.5kg"))
-    P = c.params.of_robot(plant)
+    P = c.estimate_of(plant)
     zero = pin.Model(irb120.model)
     zero.inertias[irb120.last_joint] = pin.Inertia.Zero()
     for _ in range(5):
         q, v, a = rng.normal(size=(3, 6))
         known = pin.rnea(zero, zero.createData(), q, v, a)
         tau = pin.rnea(plant.model, plant.data, q, v, a)
-        np.testing.assert_allclose(known + c.regressor(q, v, a) @ c.params.theta(P), tau, atol=1e-9)
+        np.testing.assert_allclose(known + c.regressor(q, v, a) @ c.linear_parameters(P), tau, atol=1e-9)
 
 
 def test_agrees_with_regressor_module(irb120, rng):
-    from irb120_adapt.regressor import parameter_set
-
+    # The controller's maps are the regressor module's ParameterSet (one definition of thesis5 / full10).
     ps = parameter_set(irb120, "thesis5")
-    par = LastLinkParameters(irb120)
     c = AdaptiveComputedTorque(irb120)
-    P = par.of_robot(irb120.with_payload(Payload.thesis("3kg")))
-    np.testing.assert_allclose(ps.from_physical(P), par.theta(P), rtol=1e-12)
-    np.testing.assert_allclose(ps.physical_jacobian(P), par.jacobian(P), rtol=1e-12, atol=1e-15)
+    P = c.estimate_of(irb120.with_payload(Payload.thesis("3kg")))
+    m, ixx, iyy, izz, r = P  # eq. 5.27's P -> theta about the frame 6 origin, written out independently
+    theta = np.array([m, m * r, ixx + m * r * r, iyy + m * r * r, izz])
+    np.testing.assert_allclose(ps.from_physical(P), c.linear_parameters(P), rtol=1e-12)
+    np.testing.assert_allclose(c.linear_parameters(P), theta, rtol=1e-12)
+    np.testing.assert_allclose(ps.physical_jacobian(P), c.estimate_jacobian(P), rtol=1e-12, atol=1e-15)
     q, v, a = rng.normal(size=(3, 6))
     np.testing.assert_allclose(ps.regressor(q, v, a), c.regressor(q, v, a), atol=1e-9)
+    y = rng.normal(size=6)
+    np.testing.assert_allclose(ps.contracted_regressor(q, v, a, y), ps.regressor(q, v, a).T @ y, atol=1e-9)
+    G, b = ps.joint_map
+    np.testing.assert_allclose(c.estimated_inertia(P).toDynamicParameters(), G @ theta + b, rtol=1e-12, atol=1e-15)
+    f10 = AdaptiveComputedTorque(irb120, parameter_set="full10")
+    np.testing.assert_array_equal(f10.estimate_jacobian(f10.initial), np.eye(10))
+    assert f10.estimate_names == parameter_set(irb120, "full10").names
 
 
 def test_jacobian_matches_finite_differences(irb120):
-    par = LastLinkParameters(irb120)
+    par = AdaptiveComputedTorque(irb120)
     P = np.array([2.0, 0.004, 0.003, 0.002, -0.04])
     J = np.zeros((5, 5))
     for i in range(5):
         d = np.zeros(5)
         d[i] = 1e-6
-        J[:, i] = (par.theta(P + d) - par.theta(P - d)) / 2e-6
-    np.testing.assert_allclose(par.jacobian(P), J, rtol=1e-6, atol=1e-10)
-    np.testing.assert_allclose(par.physical(par.theta(P)), P, rtol=1e-12)
+        J[:, i] = (par.linear_parameters(P + d) - par.linear_parameters(P - d)) / 2e-6
+    np.testing.assert_allclose(par.estimate_jacobian(P), J, rtol=1e-6, atol=1e-10)
+    np.testing.assert_allclose(par.params.to_physical(par.linear_parameters(P)), P, rtol=1e-12)
 
 
 def test_estimated_model_is_nominal_plus_estimate(irb120, rng):
     c = AdaptiveComputedTorque(irb120, tau_max=np.full(6, np.inf))
     plant = irb120.with_payload(Payload.thesis("3kg"))
-    P = c.params.of_robot(plant)
+    P = c.estimate_of(plant)
     z = np.concatenate([np.zeros(6), P])
     q, qd, qdd = rng.normal(size=(3, 6))
     ev = c.evaluate(q, qd, z, q, qd, qdd)  # zero error: tau = D_hat qdd + H_hat
@@ -209,9 +218,9 @@ def test_gamma_is_the_thesis_one(irb120):
 
 def test_default_bounds_widened_for_exact_composite(irb120):
     b = default_bounds(irb120)
-    par = LastLinkParameters(irb120)
+    par = parameter_set(irb120)
     for pl in ("1.5kg", "3kg"):
-        assert b.contains(par.of_robot(irb120.with_payload(Payload.thesis(pl))))
+        assert b.contains(estimate_of(par, irb120.with_payload(Payload.thesis(pl))))
     assert b.upper[1] > 0.009 and b.upper[2] == 0.009  # only I6xx widened
     np.testing.assert_array_equal(b.lower, [0, 1e-4, 1e-4, 1e-4, -0.21])  # moments floored
 
@@ -273,3 +282,52 @@ def test_stage_kernel_matches_reference_implementation(irb120, rng, adaptive, sa
         np.testing.assert_allclose(dx, np.concatenate([qd, qdd, dz]), rtol=1e-8, atol=1e-12)
         if saturate:
             assert np.any(ev.saturated)
+
+
+def test_stage_kernel_fallback_for_other_kinematics(irb120, rng):
+    # A plant with other kinematics (a longer link 3) cannot share its ABA with the regressor:
+    # the kernel then takes the joint-torque regressor of the controller's model, like derivative().
+    from dataclasses import replace
+
+    from irb120_adapt.control._kernel import same_kinematics
+
+    plant = irb120.with_payload(Payload.thesis("3kg"))
+    assert same_kinematics(irb120.model, plant.model)
+    other = pin.Model(plant.model)
+    other.jointPlacements[3] = pin.SE3(np.eye(3), other.jointPlacements[3].translation + np.array([0.0, 0.0, 0.02]))
+    assert not same_kinematics(irb120.model, other)
+    grav = pin.Model(plant.model)
+    grav.gravity.linear = np.array([0.0, 0.0, -9.0])
+    assert not same_kinematics(irb120.model, grav)
+    other_robot = replace(plant, model=other, data=other.createData())
+    c = AdaptiveComputedTorque(irb120, tau_max=np.full(6, np.inf))
+    kernel = c.stage_kernel(other)
+    for _ in range(3):
+        q, qd, q_d, qd_d, qdd_d = rng.normal(size=(5, 6))
+        z = c.initial_state() + np.concatenate([rng.normal(size=6), np.zeros(5)])
+        ev = c.evaluate(q, qd, z, q_d, qd_d, qdd_d)
+        qdd = pin.aba(other_robot.model, other_robot.data, q, qd, ev.tau)
+        dx = np.full(z.size + 12, np.nan)
+        kernel(np.concatenate([q, qd, z]), np.concatenate([q_d, qd_d, np.zeros(11)]), qdd_d, dx)
+        np.testing.assert_allclose(dx, np.concatenate([qd, qdd, c.derivative(ev, q, qd, qdd, z)]),
+                                   rtol=1e-8, atol=1e-12)
+
+
+@pytest.mark.parametrize("parameter_set", ["thesis5", "full10"])
+def test_stage_kernel_keeps_the_stage_estimate_in_its_box(irb120, rng, parameter_set):
+    # simulate() no longer clips RK4 stage states: the kernel evaluates a stage's estimate clipped to the box.
+    plant = irb120.with_payload(Payload.thesis("3kg"))
+    c = AdaptiveComputedTorque(irb120, parameter_set=parameter_set)
+    kernel = c.stage_kernel(plant.model)
+    n = c.params.size
+    q, qd, q_d, qd_d, qdd_d = rng.normal(size=(5, 6)) * 0.3
+    P = c.initial.copy()
+    P[0] = c.bounds.upper[0] + 0.5  # outside: above the mass bound
+    P[-1] = c.bounds.lower[-1] - 0.01  # below the last bound
+    inside = np.clip(P, c.bounds.lower, c.bounds.upper)
+    r = np.concatenate([q_d, qd_d, np.zeros(6 + n)])
+    out, ref = np.empty(12 + 6 + n), np.empty(12 + 6 + n)
+    t_out = kernel(np.concatenate([q, qd, np.zeros(6), P]), r, qdd_d, out)
+    t_in = kernel(np.concatenate([q, qd, np.zeros(6), inside]), r, qdd_d, ref)
+    np.testing.assert_array_equal(t_out[1], t_in[1])
+    np.testing.assert_array_equal(out, ref)

@@ -81,3 +81,16 @@ def test_s3_reference_is_persistently_exciting(runs):
     r = runs[("S3", "3kg")].result
     moving = np.abs(r.qd_ref).max(axis=1) > 1e-3
     assert r.t[-1] - r.t[0] >= 29.9 and moving.mean() > 0.8
+
+
+def test_joint_cycles_at_many_is_at(irb120, rng):
+    from irb120_adapt.scenarios import default_joint_trajectory, joint_cycles
+
+    tr = joint_cycles(default_joint_trajectory(irb120), 3)
+    times = np.concatenate([[0.0, 3.0, 6.0, 9.0], rng.uniform(tr.t0, tr.tf, 200)])
+    many = tr.at_many(times)
+    for k, t in enumerate(times):
+        for got, want in zip((m[k] for m in many), tr.at(float(t)), strict=True):
+            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+    back = tr.at_many([4.0])[1][0]  # second leg runs backwards
+    np.testing.assert_allclose(back, -default_joint_trajectory(irb120).at(2.0)[1], atol=1e-12)

@@ -64,6 +64,11 @@ def test_record_is_consistent(irb120, plant3):
     data = plant3.model.createData()
     pin.framesForwardKinematics(plant3.model, data, res.q[k])
     np.testing.assert_allclose(res.p[k], data.oMf[plant3.tool_frame_id].translation, atol=1e-12)
+    R = data.oMf[plant3.tool_frame_id].rotation.copy()
+    pin.framesForwardKinematics(plant3.model, data, res.q_ref[k])
+    np.testing.assert_allclose(res.p_ref[k], data.oMf[plant3.tool_frame_id].translation, atol=1e-12)
+    angle = np.linalg.norm(pin.log3(data.oMf[plant3.tool_frame_id].rotation.T @ R))
+    assert res.orientation_error[k] == pytest.approx(angle, rel=1e-6, abs=1e-14)
 
 
 def test_rk4_order(irb120, plant3):
@@ -84,6 +89,9 @@ def test_solve_ivp_agrees_with_rk4(irb120, plant3):
     np.testing.assert_allclose(a.q, b.q, atol=5e-6)  # RK4 at h = 0.01: ~1e-6 (order check)
 
 
+# The mass held at 2 kg drives the other estimates to their corners, where the adaptation loop is faster
+# than h = 0.002 s resolves: simulate says so after the run; this test is about the bounds only.
+@pytest.mark.filterwarnings("ignore:the adaptation loop:RuntimeWarning")
 def test_estimates_never_leave_forced_active_bound(irb120, plant3):
     # The true mass (3.844 kg) lies above the upper bound: the bound must become active and hold.
     b = Bounds.create([0.0, 1e-4, 1e-4, 1e-4, -0.21], [2.0, 0.012, 0.009, 0.009, 0.11],
@@ -148,3 +156,63 @@ def test_adaptive_h_rejected_where_rk4_does_not_resolve_the_loop(irb120, plant3)
     assert 0.004 * w > 1.0 > 0.002 * w
     with pytest.raises(InvalidParameter, match="omega h <= 1"):
         simulate(plant3, c, sines(), h=0.004)
+
+
+@pytest.fixture(scope="module")
+def s3_like(irb120, plant3):
+    """S3 with 3 kg on two legs of the thesis 4-3-4 move (6 s), at the scenarios' h = 0.002 s, 0.001 s, 0.0005 s."""
+    from irb120_adapt.scenarios import default_joint_trajectory, joint_cycles
+
+    traj = joint_cycles(default_joint_trajectory(irb120), 2)
+    return {h: simulate(plant3, AdaptiveComputedTorque(irb120), traj, h=h) for h in (0.002, 0.001, 0.0005)}
+
+
+def test_adaptive_h_0002_agrees_with_h_0001(irb120, plant3, s3_like):
+    a, b, c = s3_like[0.002], s3_like[0.001], s3_like[0.0005]
+    exact = AdaptiveComputedTorque(irb120).estimate_of(plant3)
+    ib, ic = np.searchsorted(b.t, a.t - 1e-12), np.searchsorted(c.t, a.t - 1e-12)
+    np.testing.assert_allclose(b.t[ib], a.t, atol=1e-12)
+    fa, fb = a.estimates[-1], b.estimates[-1]
+    assert abs(fa[0] - fb[0]) / exact[0] < 1e-4  # mass
+    assert abs(fa[4] - fb[4]) < 1e-5  # r6z [m]
+    np.testing.assert_allclose(fa[1:4], fb[1:4], rtol=1e-3)  # moments
+    assert np.abs(a.q - b.q[ib]).max() < 1e-4
+    # RK4 order: halving h divides the difference by ~2^4 (more while h = 0.002 is not yet asymptotic).
+    xa, xb, xc = (np.hstack([r.q[i], r.estimates[i] / np.abs(exact)]) for r, i in ((a, slice(None)), (b, ib), (c, ic)))
+    order = np.log2(np.abs(xa - xb).max() / np.abs(xb - xc).max())
+    assert 3.5 < order < 6.5, order
+
+
+def test_step_check_before_and_after_the_run(irb120, plant3, s3_like):
+    # Before the run the check sees the initial estimate; the loop speeds up as the estimate grows
+    # toward the 3 kg composite, which the check after the run measures at the visited estimates.
+    from irb120_adapt.control.adaptive import ADAPTATION_RUN_FACTOR
+    from irb120_adapt.simulation import STEP_CHECK_SAMPLES
+
+    res = s3_like[0.002]
+    c = AdaptiveComputedTorque(irb120)
+    traj_t = np.linspace(res.t[0], res.t[-1], STEP_CHECK_SAMPLES)
+    ref = np.stack([res.q_ref, res.qd_ref, res.qdd_ref], axis=1)[np.searchsorted(res.t, traj_t - 1e-12)]
+    w0 = 1.0 / c.max_step_along(ref)
+    assert 0.002 * w0 <= 1.0
+    w_run = res.info["adaptation_omega_max"]
+    assert w_run > 1.4 * w0  # not seen by the check before the run
+    assert res.info["adaptation_omega_h"] == pytest.approx(0.002 * w_run)
+    assert res.info["adaptation_omega_h"] < ADAPTATION_RUN_FACTOR
+    exact = c.estimate_of(plant3)
+    for key in (0.002, 0.001):  # resolved: the estimate converges the same way
+        assert abs(s3_like[key].estimates[-1, 0] - s3_like[0.0005].estimates[-1, 0]) / exact[0] < 1e-4
+
+
+def test_unresolved_adaptation_loop_warns_after_the_run(irb120, plant3):
+    # h = 0.004 s passes a loosened check before the run (omega h 1.6 at the initial estimate) but the
+    # loop reaches omega h ~ 2.5 during it, where RK4 no longer resolves it: the estimate is biased and
+    # the check after the run says so.
+    from irb120_adapt.scenarios import default_joint_trajectory, joint_cycles
+
+    traj = joint_cycles(default_joint_trajectory(irb120), 2)
+    c = AdaptiveComputedTorque(irb120)
+    c.adaptation_step_factor = 2.0
+    with pytest.warns(RuntimeWarning, match="adaptation loop .* omega h = "):
+        res = simulate(plant3, c, traj, h=0.004)
+    assert res.info["adaptation_omega_h"] > c.adaptation_run_factor

@@ -3,7 +3,8 @@ the adaptive PID computed torque with a bounded payload estimator (eq. 5.20-5.41
 
 - :mod:`.pid`: :class:`PIDComputedTorque`, :class:`PIDGains` (Routh, eq. 5.17), saturation and anti-windup;
 - :mod:`.adaptive`: :class:`AdaptiveComputedTorque` (adaptation law 5.41, SPR check on Psi),
-  :class:`LastLinkParameters` (thesis5 / full10), default Gamma (eq. 5.38) and bounds (Table 5.4, widened);
+  default Gamma (eq. 5.38) and bounds (Table 5.4, widened); the parameter sets (thesis5 / full10) and
+  their maps are :class:`irb120_adapt.regressor.ParameterSet`'s;
 - :mod:`.projection`: :class:`Bounds` and the projection of the update;
 - :mod:`.tuning`: decoupled unit-step responses against Table 5.1 (Fig. 5.3, Table 5.2).
 """
@@ -13,10 +14,11 @@ from __future__ import annotations
 from .adaptive import (
     PARAMETER_SETS,
     AdaptiveComputedTorque,
-    LastLinkParameters,
+    adapts_physical,
     check_spr,
     default_bounds,
     default_gamma,
+    estimate_of,
     widened_bounds_note,
 )
 from .pid import Evaluation, PIDComputedTorque, PIDGains, check_routh, error_dynamics_roots
@@ -30,8 +32,9 @@ __all__ = [
     "check_routh",
     "error_dynamics_roots",
     "AdaptiveComputedTorque",
-    "LastLinkParameters",
     "PARAMETER_SETS",
+    "adapts_physical",
+    "estimate_of",
     "check_spr",
     "default_bounds",
     "default_gamma",

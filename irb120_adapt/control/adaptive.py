@@ -30,6 +30,9 @@ parameters move by ``theta_hat' = J Gamma J^T W_theta^T D_hat^-1 e1``: a
 gradient law in theta with the (positive-definite) gain ``J Gamma J^T``.
 ``full10`` adapts the 10 standard parameters ``[m, m c, I_origin]`` of the last
 link (payload-frame axes, about its origin): there theta = P, J = I.
+The maps theta(P), J(P), theta of a robot, the last body's inertia and W_theta
+all come from :class:`irb120_adapt.regressor.ParameterSet` (``self.params``),
+the one definition of the ``thesis5`` / ``full10`` sets.
 
 **Bounds.** The update is projected onto a box (Table 5.4 by default,
 widened where the exact composite of a thesis payload lies outside: see
@@ -51,6 +54,8 @@ import pinocchio as pin
 from .. import thesis
 from .._validation import as_vector
 from ..exceptions import InvalidParameter, UnknownName
+from ..regressor import PARAMETER_SETS, ParameterSet
+from ..regressor import parameter_set as _parameter_set
 from ._kernel import StageKernel, adaptive_kernel
 from ._model import ModelEvaluator
 from .pid import Evaluation, PIDComputedTorque, PIDGains
@@ -59,12 +64,8 @@ from .projection import Bounds, limit_increment, project_update
 if TYPE_CHECKING:
     from ..robot import Robot
 
-__all__ = ["PARAMETER_SETS", "check_spr", "default_bounds", "default_gamma", "LastLinkParameters",
+__all__ = ["PARAMETER_SETS", "check_spr", "default_bounds", "default_gamma", "adapts_physical", "estimate_of",
            "AdaptiveComputedTorque", "widened_bounds_note"]
-
-PARAMETER_SETS = ("thesis5", "full10")
-
-_DYN_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 
 
 def check_spr(psi: np.ndarray, kp: np.ndarray, kd: np.ndarray) -> None:
@@ -81,90 +82,16 @@ def check_spr(psi: np.ndarray, kp: np.ndarray, kd: np.ndarray) -> None:
             )
 
 
-class LastLinkParameters:
-    """A set of inertial parameters of the last link and their maps (private maths made public for tests).
+def adapts_physical(name: str) -> bool:
+    """True if the controller adapts the set's physical coordinates P (``thesis5``, eq. 5.27), False if
+    its linear ones theta (``full10``: P = theta, J = I)."""
+    return name == "thesis5"
 
-    Attributes:
-        name: ``thesis5`` or ``full10``.
-        names: Names of the physical parameters P.
-        size: len(P).
-        B: (10, size) map from theta to the last body's dynamic parameters in
-            the joint frame (Pinocchio order m, m c, I about the joint origin).
-        pi_fixed: (10,) the part of those parameters outside the set (kept nominal).
-    """
 
-    def __init__(self, robot: Robot, name: str = "thesis5") -> None:
-        if name not in PARAMETER_SETS:
-            raise UnknownName("parameter set", name, PARAMETER_SETS)
-        self.name = name
-        T = robot.T_last_joint_frame(robot.payload_frame)  # payload frame in the joint frame
-        # Exactly linear map of dynamic parameters from the payload frame to the joint frame.
-        base = pin.Inertia(1.0, np.zeros(3), np.eye(3)).toDynamicParameters()
-        act = np.zeros((10, 10))
-        f0 = T.act(pin.Inertia.FromDynamicParameters(base)).toDynamicParameters()
-        for i in range(10):
-            d = np.zeros(10)
-            d[i] = 1e-3
-            act[:, i] = (T.act(pin.Inertia.FromDynamicParameters(base + d)).toDynamicParameters() - f0) / 1e-3
-        self.act = act
-        pi_payload = T.actInv(robot.model.inertias[robot.last_joint]).toDynamicParameters()
-        if name == "thesis5":
-            self.names: tuple[str, ...] = thesis.THESIS_PARAMETER_NAMES
-            A = np.zeros((10, 5))  # theta = [m, m r, Jxx, Jyy, Jzz] -> payload-frame dynamic parameters
-            A[0, 0], A[3, 1], A[4, 2], A[6, 3], A[9, 4] = 1.0, 1.0, 1.0, 1.0, 1.0
-            fixed = pi_payload.copy()
-            fixed[[0, 3, 4, 6, 9]] = 0.0
-        else:
-            self.names = _DYN_NAMES
-            A = np.eye(10)
-            fixed = np.zeros(10)
-        self.size = len(self.names)
-        self.B = act @ A
-        self.pi_fixed = act @ fixed
-        self._A = A
-
-    def theta(self, P: np.ndarray) -> np.ndarray:
-        """Linear parameters theta of the physical P."""
-        if self.name == "full10":
-            return np.array(P, dtype=float)
-        m, ixx, iyy, izz, r = P
-        mr2 = m * r * r
-        return np.array([m, m * r, ixx + mr2, iyy + mr2, izz])
-
-    def physical(self, theta: np.ndarray) -> np.ndarray:
-        """Physical P of the linear theta (thesis5 needs m > 0)."""
-        if self.name == "full10":
-            return np.array(theta, dtype=float)
-        m, mr, jxx, jyy, jzz = theta
-        r = mr / m
-        return np.array([m, jxx - mr * r, jyy - mr * r, jzz, r])
-
-    def jacobian(self, P: np.ndarray) -> np.ndarray:
-        """dtheta/dP at P, (size, size)."""
-        if self.name == "full10":
-            return np.eye(10)
-        m, _, _, _, r = P
-        return np.array([
-            [1.0, 0.0, 0.0, 0.0, 0.0],
-            [r, 0.0, 0.0, 0.0, m],
-            [r * r, 1.0, 0.0, 0.0, 2.0 * m * r],
-            [r * r, 0.0, 1.0, 0.0, 2.0 * m * r],
-            [0.0, 0.0, 0.0, 1.0, 0.0],
-        ])
-
-    def dynamic_parameters(self, P: np.ndarray) -> np.ndarray:
-        """The last body's 10 dynamic parameters (joint frame) for the physical P."""
-        return self.pi_fixed + self.B @ self.theta(P)
-
-    def inertia(self, P: np.ndarray) -> pin.Inertia:
-        """The last body's ``pin.Inertia`` (joint frame) for the physical P."""
-        return pin.Inertia.FromDynamicParameters(self.dynamic_parameters(P))
-
-    def of_robot(self, robot: Robot) -> np.ndarray:
-        """P of a robot's last link (e.g. the exact composite of ``robot.with_payload``)."""
-        T = robot.T_last_joint_frame(robot.payload_frame)
-        pi = T.actInv(robot.model.inertias[robot.last_joint]).toDynamicParameters()
-        return self.physical(np.linalg.lstsq(self._A, pi, rcond=None)[0])
+def estimate_of(params: ParameterSet, robot: Robot) -> np.ndarray:
+    """The adapted coordinates P of ``robot``'s last link (e.g. the exact composite of ``robot.with_payload``)."""
+    theta = params.theta_of(robot)
+    return params.to_physical(theta) if adapts_physical(params.name) else theta
 
 
 def default_gamma(name: str) -> np.ndarray:
@@ -188,12 +115,23 @@ def _round_up(x: float, digits: int = 2) -> float:
 #: (D_66 = I6zz on the IRB120) and the adaptation (through D_hat^-1) arbitrarily stiff.
 MOMENT_FLOOR = 1e-4
 
-#: Largest omega h accepted for the adaptation loop (omega: :meth:`AdaptiveComputedTorque.adaptation_frequency`
-#: at the initial estimate along the reference). RK4 is *stable* on the imaginary axis up to |lambda h| = 2.83,
-#: but not *accurate* there: with the thesis's Gamma (omega ~ 330 rad/s at the nominal estimate, ~630 rad/s at
-#: the 3 kg composite) h = 0.004 s (omega h ~ 1.3) biased the S3 3 kg mass estimate by +4 %, while h = 0.002 s
-#: (omega h ~ 0.7) and h = 0.001 s agree to 0.01 %.
+#: Largest omega h accepted for the adaptation loop before a run (omega:
+#: :meth:`AdaptiveComputedTorque.adaptation_frequency` at the initial estimate, the largest over
+#: :data:`irb120_adapt.simulation.STEP_CHECK_SAMPLES` reference samples). RK4 is *stable* on the imaginary
+#: axis up to |lambda h| = 2.83 but not *accurate* there. With the thesis's Gamma the loop runs at ~400 rad/s
+#: at the nominal estimate and speeds up as the estimate grows (~510 / ~630 rad/s at the 1.5 / 3 kg
+#: composites). Measured on S3 3 kg (two legs, 6 s; tests/test_simulation.py checks h = 0.002 against
+#: h = 0.001): h = 0.002 s (omega h 0.8 at the start, 1.26 at the composite) and h = 0.003 s (1.2 / 1.9)
+#: agree with h = 0.0005 s to < 0.001 % in the final mass and < 0.001 mm in r6z; h = 0.004 s (1.6 / 2.5) is
+#: off by +11 % in mass and -14 mm in r6z. So 1.0 at the start leaves a margin of 1.5-2 on the frequency's
+#: growth; :data:`ADAPTATION_RUN_FACTOR` checks the growth after the run.
 ADAPTATION_STEP_FACTOR = 1.0
+
+#: Largest omega h the adaptation loop may reach *during* a run: along the reference at the estimates the
+#: run visited (checked after the run by :func:`irb120_adapt.simulation.simulate`, which warns beyond it and
+#: records it in ``SimResult.info``): below the 2.5 where h = 0.004 s failed above, and below RK4's
+#: stability limit 2.83.
+ADAPTATION_RUN_FACTOR = 2.0
 
 #: Safety factor applied to an exact composite value that lies outside Table 5.4.
 WIDEN_FACTOR = 1.2
@@ -213,32 +151,33 @@ def default_bounds(robot: Robot, name: str = "thesis5") -> Bounds:
     """
     from ..robot import Payload
 
-    par = LastLinkParameters(robot, name)
+    par = _parameter_set(robot, name)
+    names = par.physical_names if adapts_physical(name) else par.names
     if name == "thesis5":
         lo = np.array([b[0] for b in thesis.PARAMETER_BOUNDS])
         hi = np.array([b[1] for b in thesis.PARAMETER_BOUNDS])
         lo[1:4] = np.maximum(lo[1:4], MOMENT_FLOOR)
         if robot.name == "irb120":
             for pl in thesis.PAYLOADS:
-                P = par.of_robot(robot.with_payload(Payload.thesis(pl)))
+                P = estimate_of(par, robot.with_payload(Payload.thesis(pl)))
                 for i in range(P.size):
                     if P[i] > hi[i]:
                         hi[i] = _round_up(WIDEN_FACTOR * P[i]) if P[i] > 0 else P[i] / WIDEN_FACTOR
                     if P[i] < lo[i]:
                         lo[i] = -_round_up(-WIDEN_FACTOR * P[i]) if P[i] < 0 else P[i] / WIDEN_FACTOR
         else:
-            P0 = par.of_robot(robot)
+            P0 = estimate_of(par, robot)
             lo = np.array([0.0, 0.0, 0.0, 0.0, -0.3])
             hi = np.array([P0[0] + 6.0, max(3 * P0[1], 0.02), max(3 * P0[2], 0.02), max(3 * P0[3], 0.02), 0.3])
-        return Bounds.create(lo, hi, par.names)
-    P0 = par.of_robot(robot)
+        return Bounds.create(lo, hi, names)
+    P0 = estimate_of(par, robot)
     M = P0[0] + 6.0
     first = M * 0.3
     mom = np.abs(P0[4:]) + M * 0.09
     lo = np.concatenate([[0.0], -np.full(3, first), -mom])
     hi = np.concatenate([[M], np.full(3, first), mom])
     lo[[4, 6, 9]] = 0.0
-    return Bounds.create(lo, hi, par.names)
+    return Bounds.create(lo, hi, names)
 
 
 def widened_bounds_note(robot: Robot) -> list[str]:
@@ -281,9 +220,10 @@ class AdaptiveComputedTorque(PIDComputedTorque):
         anti_windup: bool = True,
     ) -> None:
         super().__init__(model_robot, gains, tau_max, anti_windup)
-        self.params = LastLinkParameters(model_robot, parameter_set)
+        self.params = _parameter_set(model_robot, parameter_set)
         n = self.params.size
-        self.estimate_names = self.params.names
+        self.physical = adapts_physical(parameter_set)
+        self.estimate_names = self.params.physical_names if self.physical else self.params.names
         from .pid import _diag
 
         self.psi = _diag(psi, self.nv, "Psi")
@@ -296,21 +236,20 @@ class AdaptiveComputedTorque(PIDComputedTorque):
         if np.linalg.eigvalsh(G)[0] <= 0.0:
             raise InvalidParameter(f"Gamma must be positive definite, got eigenvalues {np.linalg.eigvalsh(G).tolist()}")
         self.gamma = G
+        self._gamma_sqrt: np.ndarray | None = None
         self._gamma_diag = np.diag(G).copy() if np.count_nonzero(G - np.diag(np.diag(G))) == 0 else None
         self.bounds = bounds if bounds is not None else default_bounds(model_robot, parameter_set)
         if not isinstance(self.bounds, Bounds) or self.bounds.lower.size != n:
-            raise InvalidParameter(f"bounds must be a Bounds of {n} parameters ({', '.join(self.params.names)})")
-        P0 = self.params.of_robot(model_robot) if initial is None else as_vector(initial, n, "initial estimate")
+            raise InvalidParameter(f"bounds must be a Bounds of {n} parameters ({', '.join(self.estimate_names)})")
+        P0 = self.estimate_of(model_robot) if initial is None else as_vector(initial, n, "initial estimate")
         self.bounds.check_inside(P0, "initial estimate")
         if parameter_set == "thesis5" and self.bounds.lower[0] < 0.0:
             raise InvalidParameter("thesis5 needs a mass bound >= 0 kg (r6z = m r6z / m)")
         self.initial = np.array(P0)
         self._lo, self._hi = self.bounds.lower, self.bounds.upper
-        self._Yslice = slice(10 * (model_robot.last_joint - 1), 10 * model_robot.last_joint)
-        self._ydata = pin.Model(model_robot.model).createData()
-        self._ymodel = pin.Model(model_robot.model)
         self._z = self.initial_state()
         self.adaptation_step_factor = ADAPTATION_STEP_FACTOR
+        self.adaptation_run_factor = ADAPTATION_RUN_FACTOR
 
     @property
     def state_size(self) -> int:
@@ -327,12 +266,24 @@ class AdaptiveComputedTorque(PIDComputedTorque):
         """The estimate P_hat carried in z."""
         return z[self.nv:]
 
+    def estimate_of(self, robot: Robot) -> np.ndarray:
+        """The adapted coordinates P of ``robot``'s last link (e.g. the exact composite of a payload)."""
+        return estimate_of(self.params, robot)
+
+    def linear_parameters(self, P: npt.ArrayLike) -> np.ndarray:
+        """theta of the estimate P (the coordinates the torque is linear in; ``full10``: P itself)."""
+        return self.params.from_physical(P) if self.physical else as_vector(P, self.params.size, "P")
+
+    def estimate_jacobian(self, P: npt.ArrayLike) -> np.ndarray:
+        """dtheta/dP at the estimate P, (size, size) (``full10``: the identity)."""
+        return self.params.physical_jacobian(P) if self.physical else np.eye(self.params.size)
+
     def estimated_inertia(self, P: npt.ArrayLike) -> pin.Inertia:
         """Last-link inertia (joint frame) of the estimate P."""
-        return self.params.inertia(np.asarray(P, dtype=float))
+        return self.params.last_link_inertia(self.linear_parameters(P))
 
     def _evaluator(self, P: np.ndarray) -> ModelEvaluator:
-        self._ev.set_last_inertia(pin.Inertia.FromDynamicParameters(self.params.dynamic_parameters(P)))
+        self._ev.set_last_inertia(self.estimated_inertia(P))
         return self._ev
 
     def evaluate(self, q: np.ndarray, qd: np.ndarray, z: np.ndarray,
@@ -343,15 +294,14 @@ class AdaptiveComputedTorque(PIDComputedTorque):
 
     def regressor(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """W_theta(q, qd, qdd) of the linear parameters, (nv, size): tau = known + W_theta theta."""
-        Y = pin.computeJointTorqueRegressor(self._ymodel, self._ydata, q, qd, qdd)
-        return Y[:, self._Yslice] @ self.params.B
+        return self.params.regressor(q, qd, qdd)
 
     def update_law(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, P: np.ndarray,
                    e: np.ndarray, ed: np.ndarray) -> np.ndarray:
         """Unprojected P_hat' of eq. 5.41: Gamma (W_theta J)^T D_hat^-1 e1, e1 = ed + Psi e."""
         e1 = ed + self.psi * e
         x = self._ev.solve_mass(q, e1)  # D_hat^-1 e1 (the evaluator holds P's model)
-        g = self.params.jacobian(P).T @ (self.regressor(q, qd, qdd).T @ x)
+        g = self.estimate_jacobian(P).T @ (self.regressor(q, qd, qdd).T @ x)
         return self._gamma_diag * g if self._gamma_diag is not None else self.gamma @ g
 
     def derivative(self, ev: Evaluation, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -369,9 +319,11 @@ class AdaptiveComputedTorque(PIDComputedTorque):
         """
         Pe = self.initial if P is None else np.asarray(P, dtype=float)
         ev = self._evaluator(Pe)
-        W = self.regressor(q, qd, qdd) @ self.params.jacobian(Pe)
+        W = self.regressor(q, qd, qdd) @ self.estimate_jacobian(Pe)
         X = np.column_stack([ev.solve_mass(q, W[:, k]) for k in range(W.shape[1])])  # D_hat^-1 W_P
-        return X @ np.linalg.cholesky(self.gamma)
+        if self._gamma_sqrt is None:
+            self._gamma_sqrt = np.linalg.cholesky(self.gamma)
+        return X @ self._gamma_sqrt
 
     def adaptation_frequency(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
                              P: np.ndarray | None = None) -> float:
@@ -393,6 +345,15 @@ class AdaptiveComputedTorque(PIDComputedTorque):
         """
         w = max(self.adaptation_frequency(r[0], r[1], r[2]) for r in reference)
         return min(self.max_step(), self.adaptation_step_factor / w if w > 0 else np.inf)
+
+    def max_frequency_over(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, P: np.ndarray) -> float:
+        """Largest adaptation-loop frequency [rad/s] over K states, each with its own estimate.
+
+        Args:
+            q, qd, qdd: (K, nv) states and accelerations (for example the reference at the steps of a run).
+            P: (K, size) the estimates (of the run) at those samples.
+        """
+        return max((self.adaptation_frequency(*s) for s in zip(q, qd, qdd, P, strict=True)), default=0.0)
 
     def stage_kernel(self, plant_model: Any) -> StageKernel:
         """The simulator's fast right-hand side for this controller driving ``plant_model`` (see :mod:`._kernel`)."""

@@ -25,10 +25,12 @@ import pinocchio as pin
 from .._validation import frozen_array
 from ..exceptions import InvalidInput, InvalidParameter
 
-__all__ = ["Trajectory", "JointEvaluator", "PoseEvaluator"]
+__all__ = ["Trajectory", "JointEvaluator", "BatchEvaluator", "PoseEvaluator"]
 
 #: ``evaluator(t) -> (q, qd, qdd)`` at one time t [s].
 JointEvaluator = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
+#: ``batch_evaluator(times (M,)) -> (q, qd, qdd)``, each (M, nv), at several times [s] in one call.
+BatchEvaluator = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
 #: ``pose_evaluator(t) -> (T_base_tool0 (4, 4), V (6,))`` at one time t [s].
 PoseEvaluator = Callable[[float], tuple[np.ndarray, np.ndarray]]
 
@@ -58,6 +60,8 @@ class Trajectory:
         evaluator: ``t -> (q, qd, qdd)``, exact at any t in the span; None
             means the samples only (evaluation off the grid raises).
         pose_evaluator: ``t -> (T (4, 4), V (6,))`` at any t, or None.
+        batch_evaluator: ``times -> (q, qd, qdd)`` each (M, nv), the evaluator
+            vectorized over times (for :meth:`at_many`), or None.
     """
 
     t: np.ndarray
@@ -70,6 +74,7 @@ class Trajectory:
     info: Mapping[str, Any] = field(default_factory=dict)
     evaluator: JointEvaluator | None = field(default=None, repr=False)
     pose_evaluator: PoseEvaluator | None = field(default=None, repr=False)
+    batch_evaluator: BatchEvaluator | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         t = np.asarray(self.t, dtype=float)
@@ -161,9 +166,29 @@ class Trajectory:
         return np.asarray(q, dtype=float), np.asarray(qd, dtype=float), np.asarray(qdd, dtype=float)
 
     def at_many(self, times: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`at` for several times, each output (M, nv)."""
-        ts = np.atleast_1d(np.asarray(times, dtype=float))
+        """:meth:`at` for several times, each output (M, nv).
+
+        With a ``batch_evaluator`` (4-3-4 polynomials and their cycles) all
+        times are evaluated in one vectorized call: equal to :meth:`at` to
+        rounding (on the grid :meth:`at` returns the stored samples, which the
+        same evaluator made). Otherwise :meth:`at` is called time by time.
+
+        Raises:
+            InvalidParameter: a time outside the span (or off the grid of a
+                trajectory without an evaluator).
+        """
+        ts = np.atleast_1d(np.asarray(times, dtype=float)).reshape(-1)
+        if self.batch_evaluator is not None and ts.size:
+            lo, hi = self.t0 - TIME_TOLERANCE, self.tf + TIME_TOLERANCE
+            bad = ~((ts >= lo) & (ts <= hi))  # also NaN
+            if bad.any():
+                self._check_time(float(ts[np.flatnonzero(bad)[0]]))  # raises with the message of at()
+            q, qd, qdd = self.batch_evaluator(np.clip(ts, self.t0, self.tf))
+            return (np.asarray(q, dtype=float).reshape(ts.size, -1), np.asarray(qd, dtype=float).reshape(ts.size, -1),
+                    np.asarray(qdd, dtype=float).reshape(ts.size, -1))
         out = [self.at(float(x)) for x in ts]
+        if not out:
+            return np.zeros((0, self.nv)), np.zeros((0, self.nv)), np.zeros((0, self.nv))
         return tuple(np.array([o[i] for o in out]) for i in range(3))  # type: ignore[return-value]
 
     @property
@@ -193,4 +218,4 @@ class Trajectory:
     def with_samples(self, qd: npt.ArrayLike, qdd: npt.ArrayLike, kind: str) -> Trajectory:
         """A copy with other velocity and acceleration samples (e.g. numerical
         ones); its evaluator is dropped, so it is exact on the grid only."""
-        return replace(self, qd=np.asarray(qd), qdd=np.asarray(qdd), kind=kind, evaluator=None)
+        return replace(self, qd=np.asarray(qd), qdd=np.asarray(qdd), kind=kind, evaluator=None, batch_evaluator=None)

@@ -94,7 +94,7 @@ def _from_poly(
 
     traj = Trajectory(
         t=t, q=q, qd=qd, qdd=qdd, kind="joint_434", T_ref=T, V_ref=V, info=info,
-        evaluator=poly.evaluate, pose_evaluator=pose_at,
+        evaluator=poly.evaluate, pose_evaluator=pose_at, batch_evaluator=poly.evaluate,
     )  # fmt: skip
     if check:
         report = check_trajectory(robot, traj, **check_options)
