@@ -26,7 +26,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from . import thesis
-from .exceptions import Irb120AdaptError
+from .exceptions import Irb120AdaptError, MissingDependency
 
 __all__ = ["reproduce", "reproduce_main", "format_tables", "format_tuning", "write_json_atomic", "package_versions",
            "plot_all", "write_playbacks"]
@@ -127,32 +127,28 @@ def format_tuning(rep: Any) -> str:
     return "\n".join(lines)
 
 
-def _pyplot() -> Any:
+def _subplots(*args: Any, figsize: tuple[float, float], **kwargs: Any) -> tuple[Any, Any]:
+    """A figure and its axes drawn off-screen, without pyplot: no global backend is switched, so a
+    notebook's inline figures keep working after ``plot_all``."""
     try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        from matplotlib.figure import Figure
     except ImportError as exc:  # pragma: no cover
-        raise Irb120AdaptError("figures need matplotlib: pip install matplotlib") from exc
-    return plt
+        raise MissingDependency("figures need matplotlib: pip install matplotlib") from exc
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(*args, **kwargs)
 
 
 def _save(fig: Any, path: Path) -> str:
     fig.tight_layout()
     fig.savefig(path, dpi=110, metadata={"Software": None})
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
     return path.name
 
 
 def plot_all(runs: Sequence[Any], tuning: Any, out: Path) -> list[str]:
     """Write Figs 5.3 and 6.13-6.25 (and the parameter error over time) as PNG into ``out``."""
-    plt = _pyplot()
     out.mkdir(parents=True, exist_ok=True)
     files = []
-    fig, axes = plt.subplots(2, 3, figsize=(11, 6), sharex=True)
+    fig, axes = _subplots(2, 3, figsize=(11, 6), sharex=True)
     for i, ax in enumerate(axes.flat):
         a, b = tuning.table[i], tuning.model[i]
         ax.plot(a.t, a.y, label=f"Table 5.2 J = {a.inertia:.4g}")
@@ -170,7 +166,7 @@ def plot_all(runs: Sequence[Any], tuning: Any, out: Path) -> list[str]:
         cases = [by[(sc, p)] for p in (("1.5kg", "3kg") if sc == "S2" else (pl,)) if (sc, p) in by]
         if not cases:
             continue
-        fig, ax = plt.subplots(figsize=(8, 4))
+        fig, ax = _subplots(figsize=(8, 4))
         for r in cases:
             for j in range(r.result.e.shape[1]):
                 ax.plot(r.result.t, 1e3 * r.result.e[:, j], lw=0.8, label=f"{r.payload} joint {j + 1}")
@@ -179,7 +175,7 @@ def plot_all(runs: Sequence[Any], tuning: Any, out: Path) -> list[str]:
         ax.legend(fontsize=6, ncol=3)
         ax.set_title(f"Fig. 6.{first}: {sc} joint errors ({pl if sc != 'S2' else '1.5 and 3 kg'})")
         files.append(_save(fig, out / f"fig_6_{first}_{sc}_{pl}_joint_errors.png"))
-        fig, ax = plt.subplots(figsize=(8, 3.5))
+        fig, ax = _subplots(figsize=(8, 3.5))
         for r in cases:
             ax.plot(r.result.t, 1e3 * r.result.cartesian_error, label=r.payload)
         ax.set_xlabel("t [s]")
@@ -189,7 +185,7 @@ def plot_all(runs: Sequence[Any], tuning: Any, out: Path) -> list[str]:
         files.append(_save(fig, out / f"fig_6_{first + 1}_{sc}_{pl}_cartesian_error.png"))
         if sc in ("S3", "S4"):
             r = cases[0]
-            fig, axes = plt.subplots(1, 5, figsize=(14, 3))
+            fig, axes = _subplots(1, 5, figsize=(14, 3))
             names = r.result.estimate_names
             for k, ax in enumerate(axes):
                 ax.plot(r.result.t, r.result.estimates[:, k], label="estimate")
@@ -200,7 +196,7 @@ def plot_all(runs: Sequence[Any], tuning: Any, out: Path) -> list[str]:
             axes[0].legend(fontsize=6)
             fig.suptitle(f"Fig. 6.{first + 2}: {sc} {pl} parameter estimates")
             files.append(_save(fig, out / f"fig_6_{first + 2}_{sc}_{pl}_estimates.png"))
-            fig, ax = plt.subplots(figsize=(8, 3.5))
+            fig, ax = _subplots(figsize=(8, 3.5))
             rel = r.parameter_error / np.abs(r.exact)
             for k in range(rel.shape[1]):
                 ax.plot(r.result.t, 100 * rel[:, k], label=names[k])

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from ..exceptions import MissingDependency
 from .base import Trajectory
 
 __all__ = ["plot_joint_trajectory", "plot_tool_path"]
@@ -24,7 +25,7 @@ def _pyplot() -> Any:
     try:
         import matplotlib.pyplot as plt
     except ImportError as exc:  # pragma: no cover - matplotlib is a dependency
-        raise ImportError("plotting needs matplotlib: pip install matplotlib") from exc
+        raise MissingDependency("plotting needs matplotlib: pip install matplotlib") from exc
     return plt
 
 
