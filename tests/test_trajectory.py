@@ -121,6 +121,25 @@ def test_at_rejects_times_outside_span(irb120):
         tr.at(1.01)
 
 
+def test_at_many_is_at_for_every_time(irb120, rng):
+    # The vectorized 4-3-4 path against at() one time at a time: on and off the grid, knots, both ends.
+    tr = joint_trajectory_434(irb120, Q_A, Q_B, duration=1.0)
+    times = np.concatenate([[0.0, 0.2, 0.8, 1.0, 1.0 + 1e-10], tr.t[::7], rng.uniform(0.0, 1.0, 200)])
+    many = tr.at_many(times)
+    for k, t in enumerate(times):
+        for got, want in zip((m[k] for m in many), tr.at(float(t)), strict=True):
+            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+    assert all(m.shape == (times.size, 6) for m in many)
+    with pytest.raises(InvalidParameter, match="within the trajectory span"):
+        tr.at_many([0.5, 1.01])
+    with pytest.raises(InvalidParameter, match="within the trajectory span"):
+        tr.at_many([np.nan])
+    slow = tr.with_samples(tr.qd, tr.qdd, "joint_434+numerical")  # no evaluator: grid only, time by time
+    np.testing.assert_array_equal(slow.at_many(tr.t[:5])[0], tr.q[:5])
+    with pytest.raises(InvalidParameter, match="samples only"):
+        slow.at_many([0.005])
+
+
 # ---------------------------------------------------------------- Cartesian
 
 
