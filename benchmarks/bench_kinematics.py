@@ -27,7 +27,7 @@ import pinocchio as pin
 
 from irb120_adapt import load_irb120
 from irb120_adapt.dh import dh_angles_from_q, dh_forward
-from irb120_adapt.kinematics import fk, fk_closed_form, fk_dh, fk_dh_batch, ik, ik_batch, ik_nearest
+from irb120_adapt.kinematics import IKSolutions, fk, fk_closed_form, fk_dh, fk_dh_batch, ik, ik_batch, ik_nearest
 
 RESULTS = Path(__file__).resolve().parent / "results" / "kinematics.json"
 
@@ -42,6 +42,10 @@ def _time(fn: Callable[[], object], calls: int, per_call: int, repeats: int) -> 
             fn()
         samples.append((time.perf_counter() - t0) / (calls * per_call) * 1e6)
     return {"median_us": statistics.median(samples), "min_us": min(samples), "max_us": max(samples)}
+
+
+def _read_all(sols: IKSolutions) -> object:
+    return sols.q, sols.theta, sols.within_limits, sols.elbow_singular, sols.wrist_singular
 
 
 def _versions() -> dict[str, str]:
@@ -70,6 +74,7 @@ def _write_atomic(path: Path, payload: dict[str, object]) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
     try:
+        os.chmod(tmp, 0o644)  # mkstemp creates 0600; results are for everyone to read
         with os.fdopen(fd, "w") as f:
             json.dump(payload, f, indent=2)
             f.write("\n")
@@ -113,6 +118,8 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
         (f"FK closed form fk_closed_form batch ({N} poses)", lambda: fk_closed_form(robot, Q), 3, N),
         ("IK ik, all solutions (one pose, 4x4 array)", lambda: ik(robot, T), C, 1),
         ("IK ik, all solutions (one pose, pin.SE3)", lambda: ik(robot, T_se3), C, 1),
+        # theta and the flag arrays of an ik() result are built on first access: this case pays for them.
+        ("IK ik, all solutions + read theta and flags (one pose)", lambda: _read_all(ik(robot, T)), C, 1),
         ("IK ik, all solutions with q_near (one pose)", lambda: ik(robot, T, q_near=q), C, 1),
         ("IK ik_nearest (one pose)", lambda: ik_nearest(robot, T, q), C, 1),
         (f"IK ik_batch, all solutions ({N} poses)", lambda: ik_batch(robot, Ts), 3, N),
