@@ -1,47 +1,117 @@
-"""irb120_adapt: adaptive trajectory tracking control of the ABB IRB120 and other serial arms, on Pinocchio."""
+"""irb120_adapt: adaptive trajectory tracking control of the ABB IRB120 and other serial arms, on Pinocchio.
+
+The most used names are re-exported here; every module documents the rest:
+
+- model: :func:`load_irb120`, :func:`load_example_robot`, :class:`Robot`, :class:`Payload`,
+  :func:`check_inertias`, :func:`composite_vs_thesis` (:mod:`.robot`, :mod:`.payload`, :mod:`.inertia`);
+- kinematics: :func:`fk`, :func:`ik`, :func:`ik_nearest`, :func:`ik_batch` (:mod:`.kinematics`);
+- dynamics: :mod:`.dynamics` (RNEA, CRBA, ABA), :mod:`.lagrange_euler` (the thesis's L-E),
+  :func:`parameter_set` (:mod:`.regressor`);
+- trajectories: :mod:`.trajectory`; control and simulation: :mod:`.control`, :func:`simulate`,
+  :func:`run_scenario`, :func:`reproduce`; playback: :mod:`.viz`.
+"""
 
 from __future__ import annotations
 
+from . import dynamics, lagrange_euler, thesis
+from .control import AdaptiveComputedTorque, PIDComputedTorque, PIDGains, tuning_check
 from .dh import DHChain, dh_angles_from_q, q_from_dh_angles
 from .exceptions import (
     InvalidInput,
     InvalidParameter,
+    InvalidResultFile,
     InvalidRotation,
     Irb120AdaptError,
     JointLimitViolation,
+    MissingDependency,
+    MissingFile,
     NonPhysicalInertia,
+    PortInUse,
     SimulationDiverged,
     SingularConfiguration,
     UnknownName,
     UnreachablePose,
+    UnsupportedRobot,
 )
 from .inertia import LinkInertiaReport, check_inertias
+from .kinematics import IKBatch, IKSolutions, fk, fk_closed_form, ik, ik_batch, ik_nearest
 from .payload import Payload, PayloadComparison, composite_vs_thesis
+from .regressor import ParameterSet, parameter_set
+from .report import reproduce
 from .robot import EXAMPLE_ROBOTS, Robot, load_example_robot, load_irb120
+from .scenarios import SCENARIOS, run_all, run_scenario
+from .simulation import SimResult, simulate
+from .trajectory import (
+    Trajectory,
+    cartesian_helix,
+    cartesian_line,
+    joint_trajectory_434,
+    thesis_cartesian_line,
+    thesis_joint_trajectory,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "DHChain",
-    "dh_angles_from_q",
-    "q_from_dh_angles",
-    "Irb120AdaptError",
-    "InvalidInput",
-    "InvalidParameter",
-    "InvalidRotation",
-    "JointLimitViolation",
-    "NonPhysicalInertia",
-    "SimulationDiverged",
-    "SingularConfiguration",
-    "UnknownName",
-    "UnreachablePose",
-    "LinkInertiaReport",
-    "check_inertias",
+    # model
+    "Robot",
+    "load_irb120",
+    "load_example_robot",
     "EXAMPLE_ROBOTS",
     "Payload",
     "PayloadComparison",
     "composite_vs_thesis",
-    "Robot",
-    "load_example_robot",
-    "load_irb120",
+    "LinkInertiaReport",
+    "check_inertias",
+    "DHChain",
+    "dh_angles_from_q",
+    "q_from_dh_angles",
+    "thesis",
+    # kinematics
+    "fk",
+    "fk_closed_form",
+    "ik",
+    "ik_nearest",
+    "ik_batch",
+    "IKSolutions",
+    "IKBatch",
+    # dynamics
+    "dynamics",
+    "lagrange_euler",
+    "ParameterSet",
+    "parameter_set",
+    # trajectories
+    "Trajectory",
+    "joint_trajectory_434",
+    "cartesian_line",
+    "cartesian_helix",
+    "thesis_joint_trajectory",
+    "thesis_cartesian_line",
+    # control and simulation
+    "PIDGains",
+    "PIDComputedTorque",
+    "AdaptiveComputedTorque",
+    "tuning_check",
+    "SimResult",
+    "simulate",
+    "SCENARIOS",
+    "run_scenario",
+    "run_all",
+    "reproduce",
+    # errors
+    "Irb120AdaptError",
+    "InvalidInput",
+    "InvalidParameter",
+    "InvalidResultFile",
+    "InvalidRotation",
+    "JointLimitViolation",
+    "MissingDependency",
+    "MissingFile",
+    "NonPhysicalInertia",
+    "PortInUse",
+    "SimulationDiverged",
+    "SingularConfiguration",
+    "UnknownName",
+    "UnreachablePose",
+    "UnsupportedRobot",
 ]
