@@ -40,6 +40,7 @@ at the price of a ~10 times slower convergence.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -242,6 +243,7 @@ def run_scenario(
     cycles: int = ADAPTIVE_CYCLES,
     t_split: float | None = None,
     parameter_set: str = "thesis5",
+    start_offset: float = 0.0,
     progress: Callable[[float], None] | None = None,
     **controller_options: Any,
 ) -> ScenarioRun:
@@ -257,6 +259,9 @@ def run_scenario(
         t_split: Time separating "before" and "after adaptation" [s];
             default half of the run.
         parameter_set: Adaptive parameters (``thesis5`` or ``full10``).
+        start_offset: The plant starts this far [rad] off the reference on every joint (default 0:
+            on it, as the thesis). Without a payload the nominal model is exact, so S4 started on
+            its reference never adapts; an offset gives the estimator a tracking error to react to.
         progress: Called with the fraction done.
         **controller_options: Passed to the controller (gains, gamma, bounds, ...).
     """
@@ -278,7 +283,10 @@ def run_scenario(
         ctrl = PIDComputedTorque(model_robot, **controller_options)
     else:
         ctrl = AdaptiveComputedTorque(model_robot, parameter_set=parameter_set, **controller_options)
-    res = simulate(plant, ctrl, trajectory, h=step, progress=progress)
+    if not math.isfinite(start_offset):
+        raise InvalidParameter(f"start_offset must be finite [rad], got {start_offset!r}")
+    q0 = trajectory.at(trajectory.t0)[0] + start_offset if start_offset else None
+    res = simulate(plant, ctrl, trajectory, h=step, q0=q0, progress=progress)
     split = trajectory.t0 + 0.5 * trajectory.duration if t_split is None else t_split
     exact = None
     perr = np.zeros((len(res), 0))

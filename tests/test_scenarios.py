@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
-from irb120_adapt import UnknownName
+from irb120_adapt import InvalidParameter, UnknownName
 from irb120_adapt.control.adaptive import default_bounds
 from irb120_adapt.scenarios import run_scenario
 
@@ -52,6 +54,19 @@ def test_s4_bounded_near_true(runs, irb120):
     b = default_bounds(irb120)
     assert np.all(run.result.estimates >= b.lower) and np.all(run.result.estimates <= b.upper)
     np.testing.assert_allclose(run.result.estimates[-1], run.exact, rtol=0.05)
+
+
+def test_s4_started_off_the_reference_adapts_and_stays_bounded(irb120):
+    """Started on its reference with an exact nominal model, S4 never adapts (above). Started 2 deg off,
+    the estimator reacts to the transient: it must stay in its box and return near the true values."""
+    run = run_scenario("S4", "none", robot=irb120, start_offset=math.radians(2.0))
+    est, b = run.result.estimates, default_bounds(irb120)
+    assert np.all(est >= b.lower) and np.all(est <= b.upper)
+    assert np.ptp(est[:, 0]) > 1e-3  # it did move
+    assert abs(est[-1, 0] - run.exact[0]) / run.exact[0] < 0.02  # mass within 2 %
+    assert abs(est[-1, 4] - run.exact[4]) < 2e-3  # r6z within 2 mm
+    with pytest.raises(InvalidParameter, match="start_offset"):
+        run_scenario("S4", "none", robot=irb120, start_offset=float("nan"))
 
 
 def test_no_estimate_ever_leaves_bounds(runs, irb120):
