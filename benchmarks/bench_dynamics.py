@@ -23,12 +23,10 @@ from __future__ import annotations
 
 import argparse
 import importlib.metadata
-import json
 import os
 import platform
 import statistics
 import sys
-import tempfile
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -41,6 +39,7 @@ from irb120_adapt import Payload, load_irb120
 from irb120_adapt import dynamics as dy
 from irb120_adapt import lagrange_euler as le
 from irb120_adapt import regressor as rg
+from irb120_adapt.report import write_json_atomic
 from irb120_adapt.thesis import GRAVITY
 
 RESULTS = Path(__file__).resolve().parent / "results" / "dynamics.json"
@@ -459,17 +458,7 @@ def _print(result: dict[str, Any]) -> None:
 
 
 def _write_json(path: Path, result: dict[str, Any]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        os.chmod(tmp, 0o644)
-        with os.fdopen(fd, "w") as f:
-            json.dump(result, f, indent=2)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_json_atomic(path, result)
 
 
 if __name__ == "__main__":

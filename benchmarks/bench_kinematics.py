@@ -13,11 +13,9 @@ from __future__ import annotations
 import argparse
 import datetime as dt
 import importlib.metadata
-import json
 import os
 import platform
 import statistics
-import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -28,6 +26,7 @@ import pinocchio as pin
 from irb120_adapt import load_irb120
 from irb120_adapt.dh import dh_angles_from_q, dh_forward
 from irb120_adapt.kinematics import IKSolutions, fk, fk_closed_form, fk_dh, fk_dh_batch, ik, ik_batch, ik_nearest
+from irb120_adapt.report import write_json_atomic
 
 RESULTS = Path(__file__).resolve().parent / "results" / "kinematics.json"
 
@@ -71,17 +70,7 @@ def _machine() -> dict[str, object]:
 
 
 def _write_atomic(path: Path, payload: dict[str, object]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        os.chmod(tmp, 0o644)  # mkstemp creates 0600; results are for everyone to read
-        with os.fdopen(fd, "w") as f:
-            json.dump(payload, f, indent=2)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
+    write_json_atomic(path, payload)
 
 
 def main(argv: list[str] | None = None) -> dict[str, object]:

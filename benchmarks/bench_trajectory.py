@@ -8,11 +8,9 @@ the machine, the package versions and the parameters. No timing is asserted.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import statistics
-import tempfile
 import time
 from importlib.metadata import version
 from pathlib import Path
@@ -21,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from irb120_adapt import Payload, load_irb120
+from irb120_adapt.report import write_json_atomic
 from irb120_adapt.trajectory import (
     cartesian_line,
     check_trajectory,
@@ -154,11 +153,7 @@ def main() -> None:
         "derivative_gap": gaps,
         "defaults": feas,
     }
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=RESULTS.parent, prefix=".trajectory.", suffix=".json")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(result, fh, indent=2)
-    os.replace(tmp, RESULTS)
+    write_json_atomic(RESULTS, result)
     print(f"\nwrote {RESULTS}")
 
 

@@ -26,6 +26,7 @@ import yourdfpy
 from yourdfpy import urdf as U
 
 from . import thesis
+from ._io import write_text_atomic
 from .dh import DHChain, dh_forward
 
 __all__ = [
@@ -273,11 +274,7 @@ def irb120_urdf_string() -> str:
 
 def write_irb120_urdf(path: Path | str = URDF_PATH) -> Path:
     """Write the generated URDF atomically to ``path`` and return the path."""
-    path = Path(path)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(irb120_urdf_string())
-    tmp.replace(path)
-    return path
+    return write_text_atomic(path, irb120_urdf_string())
 
 
 if __name__ == "__main__":  # pragma: no cover

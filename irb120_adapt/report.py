@@ -13,11 +13,8 @@ from __future__ import annotations
 
 import argparse
 import importlib.metadata
-import json
-import os
 import platform
 import sys
-import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -26,6 +23,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from . import thesis
+from ._io import write_json_atomic as _write_json
 from .exceptions import Irb120AdaptError, MissingDependency
 
 __all__ = ["reproduce", "reproduce_main", "format_tables", "format_tuning", "write_json_atomic", "package_versions",
@@ -46,19 +44,9 @@ def package_versions() -> dict[str, str]:
 
 
 def write_json_atomic(path: Path | str, doc: Any) -> None:
-    """Write JSON to ``path`` atomically (temporary file in the same folder, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(doc, f, indent=2, sort_keys=True, default=_jsonable)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Write JSON to ``path`` atomically (temporary file in the same folder, then rename);
+    numpy arrays and scalars are written as lists and numbers."""
+    _write_json(path, doc, default=_jsonable)
 
 
 def _jsonable(x: Any) -> Any:

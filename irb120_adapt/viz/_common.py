@@ -2,14 +2,11 @@
 
 from __future__ import annotations
 
-import contextlib
-import os
-import tempfile
 import warnings
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from .._io import write_text_atomic
 from ..exceptions import MissingDependency
 
 #: Animation frame rate of the exported playback [frames/s].
@@ -52,26 +49,5 @@ def _versions() -> str:
     return ", ".join(out)
 
 
-@contextlib.contextmanager
-def _atomic_file(path: Path, suffix: str = ".tmp") -> Iterator[str]:
-    """A temporary file next to ``path`` (parents created) to write in the block.
-
-    It replaces ``path`` when the block ends normally and is removed when it raises,
-    so ``path`` is never left half written. ``suffix`` ends the temporary name.
-    """
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-
-
 def _write_atomic(path: Path, text: str) -> Path:
-    with _atomic_file(path) as tmp:
-        Path(tmp).write_text(text, encoding="utf-8")
-    return path
+    return write_text_atomic(path, text)

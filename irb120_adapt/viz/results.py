@@ -9,8 +9,9 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from .._io import atomic_path as _atomic_file
 from ..exceptions import InvalidInput, InvalidResultFile, MissingFile
-from ._common import _atomic_file, _versions
+from ._common import _versions
 from .motion import Playback, playback_from
 from .scene import payload_radius
 
