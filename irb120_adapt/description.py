@@ -13,21 +13,28 @@ digest's reading: links 1-5 have moments about the D-H frame origin, link 6
 about its centre of mass.
 
 ``python -m irb120_adapt.description`` rewrites ``urdf/irb120.urdf``.
+
+yourdfpy (which imports trimesh) and lxml are imported inside the functions
+that build or write the URDF: :func:`~irb120_adapt.load_irb120` reads the
+committed file and needs only the D-H chain from here, and importing them
+would cost it about 0.4 s.
 """
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
-import yourdfpy
-from yourdfpy import urdf as U
 
 from . import thesis
 from ._io import write_text_atomic
 from .dh import DHChain, dh_forward
+
+if TYPE_CHECKING:
+    from yourdfpy import urdf as U
 
 __all__ = [
     "ROS_JOINT_ORIGINS",
@@ -196,10 +203,14 @@ def _origin(xyz: tuple[float, ...] | np.ndarray, rpy: tuple[float, ...] = (0.0, 
 
 
 def _inertial(I: pin.Inertia) -> U.Inertial:
+    from yourdfpy import urdf as U
+
     return U.Inertial(origin=_origin(I.lever), mass=float(I.mass), inertia=_clean(I.inertia))
 
 
 def _link_visuals(link: int) -> list[U.Visual]:
+    from yourdfpy import urdf as U
+
     out = []
     for shape, size, xyz, rpy, rgba in _visuals(link):
         if shape == "cylinder":
@@ -216,6 +227,8 @@ def _link_visuals(link: int) -> list[U.Visual]:
 
 def irb120_urdf() -> U.Robot:
     """The IRB120 as a yourdfpy robot description, built from :mod:`irb120_adapt.thesis`."""
+    from yourdfpy import urdf as U
+
     inertias = link_inertias_in_urdf()
     links = [U.Link(name="base_link", visuals=_link_visuals(0))]
     links += [
@@ -263,6 +276,7 @@ _HEADER = (
 
 def irb120_urdf_string() -> str:
     """The generated IRB120 URDF as text (deterministic)."""
+    import yourdfpy
     from lxml import etree
 
     tree = yourdfpy.URDF(robot=irb120_urdf(), build_scene_graph=False, load_meshes=False).write_xml()

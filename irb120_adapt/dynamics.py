@@ -53,6 +53,28 @@ def _finite(out: Any) -> bool:
     return _isfinite(f.dot(f))
 
 
+def _checked_q(nq: int, q: Any) -> np.ndarray:
+    """q as is if it is a finite float64 vector of length nq, else converted and checked in full."""
+    return q if _ok(q, nq) and _finite(q) else as_vector(q, nq, "q")  # type: ignore[no-any-return]
+
+
+def _checked_qv(nq: int, nv: int, q: Any, v: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``(q, v)`` as :func:`_checked_q`; v's finiteness is left to the result check (module docstring)."""
+    if _ok(q, nq) and _finite(q) and _ok(v, nv):
+        return q, v
+    return as_vector(q, nq, "q"), as_vector(v, nv, "v")
+
+
+def _checked_state(nq: int, nv: int, q: Any, v: Any, a: Any, a_name: str = "a") -> tuple[np.ndarray, ...]:
+    """``(q, v, a)`` as :func:`_checked_qv` (``a_name`` names the third argument in errors, e.g. "tau").
+
+    Takes the sizes, not the model, so a caller that keeps them (``ParameterSet``) saves the lookups.
+    """
+    if _ok(q, nq) and _finite(q) and _ok(v, nv) and _ok(a, nv):
+        return q, v, a
+    return as_vector(q, nq, "q"), as_vector(v, nv, "v"), as_vector(a, nv, a_name)
+
+
 def _fail(out: np.ndarray, args: tuple[tuple[str, np.ndarray], ...], what: str) -> np.ndarray:
     """Slow path: return out if it and the inputs are finite (its square overflowed), else
     raise InvalidInput naming the first non-finite argument."""
@@ -72,8 +94,7 @@ def mass_matrix(robot: Any, q: npt.ArrayLike) -> np.ndarray:
         q: Joint positions [rad], (nq,).
     """
     model = robot.model
-    if not (_ok(q, model.nq) and _finite(q)):
-        q = as_vector(q, model.nq, "q")
+    q = _checked_q(model.nq, q)
     out = pin.crba(model, robot.data, q)
     return out if _finite(out) else _fail(out, (("q", q),), "mass matrix")  # type: ignore[arg-type]
 
@@ -87,8 +108,7 @@ def nonlinear_effects(robot: Any, q: npt.ArrayLike, v: npt.ArrayLike) -> np.ndar
         v: Joint velocities [rad/s], (nv,).
     """
     model = robot.model
-    if not (_ok(q, model.nq) and _finite(q) and _ok(v, model.nv)):
-        q, v = as_vector(q, model.nq, "q"), as_vector(v, model.nv, "v")
+    q, v = _checked_qv(model.nq, model.nv, q, v)
     out = pin.nonLinearEffects(model, robot.data, q, v)
     return out if _finite(out) else _fail(out, (("q", q), ("v", v)), "nonlinear effects")  # type: ignore[arg-type]
 
@@ -101,8 +121,7 @@ def gravity_torque(robot: Any, q: npt.ArrayLike) -> np.ndarray:
         q: Joint positions [rad], (nq,).
     """
     model = robot.model
-    if not (_ok(q, model.nq) and _finite(q)):
-        q = as_vector(q, model.nq, "q")
+    q = _checked_q(model.nq, q)
     out = pin.computeGeneralizedGravity(model, robot.data, q)
     return out if _finite(out) else _fail(out, (("q", q),), "gravity torque")  # type: ignore[arg-type]
 
@@ -117,9 +136,7 @@ def rnea(robot: Any, q: npt.ArrayLike, v: npt.ArrayLike, a: npt.ArrayLike) -> np
         a: Joint accelerations [rad/s^2], (nv,).
     """
     model = robot.model
-    nv = model.nv
-    if not (_ok(q, model.nq) and _finite(q) and _ok(v, nv) and _ok(a, nv)):
-        q, v, a = as_vector(q, model.nq, "q"), as_vector(v, nv, "v"), as_vector(a, nv, "a")
+    q, v, a = _checked_state(model.nq, model.nv, q, v, a)
     out = pin.rnea(model, robot.data, q, v, a)
     return out if _finite(out) else _fail(out, (("q", q), ("v", v), ("a", a)), "torque")  # type: ignore[arg-type]
 
@@ -134,9 +151,7 @@ def aba(robot: Any, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike) -> n
         tau: Joint torques [N m], (nv,).
     """
     model = robot.model
-    nv = model.nv
-    if not (_ok(q, model.nq) and _finite(q) and _ok(v, nv) and _ok(tau, nv)):
-        q, v, tau = as_vector(q, model.nq, "q"), as_vector(v, nv, "v"), as_vector(tau, nv, "tau")
+    q, v, tau = _checked_state(model.nq, model.nv, q, v, tau, "tau")
     out = pin.aba(model, robot.data, q, v, tau)
     return out if _finite(out) else _fail(out, (("q", q), ("v", v), ("tau", tau)), "acceleration")  # type: ignore[arg-type]
 
@@ -150,7 +165,6 @@ def coriolis_matrix(robot: Any, q: npt.ArrayLike, v: npt.ArrayLike) -> np.ndarra
         v: Joint velocities [rad/s], (nv,).
     """
     model = robot.model
-    if not (_ok(q, model.nq) and _finite(q) and _ok(v, model.nv)):
-        q, v = as_vector(q, model.nq, "q"), as_vector(v, model.nv, "v")
+    q, v = _checked_qv(model.nq, model.nv, q, v)
     out = pin.computeCoriolisMatrix(model, robot.data, q, v)
     return out if _finite(out) else _fail(out, (("q", q), ("v", v)), "Coriolis matrix")  # type: ignore[arg-type]

@@ -112,7 +112,8 @@ def pseudo_inertia(inertia: pin.Inertia, as_printed: bool = False) -> np.ndarray
 
     With ``I_O`` the rotational inertia about the frame origin, ``J[:3, :3] =
     tr(I_O)/2 E - I_O`` (diagonal ``(-Ixx + Iyy + Izz)/2`` etc.), ``J[:3, 3] = m c``,
-    ``J[3, 3] = m``.
+    ``J[3, 3] = m``: Pinocchio's ``Inertia.toPseudoInertia()``. Only the printed
+    variant is written here (``I_O = tr(S) E - S`` with ``S = J[:3, :3]``).
 
     Args:
         inertia: The body's inertia, expressed in the frame J is wanted in.
@@ -122,13 +123,10 @@ def pseudo_inertia(inertia: pin.Inertia, as_printed: bool = False) -> np.ndarray
     Returns:
         J, (4, 4) [kg m^2, kg m, kg].
     """
-    m = float(inertia.mass)
-    c = np.array(inertia.lever)
-    I_O = np.array(inertia.inertia) + m * (c @ c * np.eye(3) - np.outer(c, c))
-    J = np.empty((4, 4))
-    J[:3, :3] = I_O if as_printed else 0.5 * np.trace(I_O) * np.eye(3) - I_O
-    J[:3, 3] = J[3, :3] = m * c
-    J[3, 3] = m
+    J = np.array(inertia.toPseudoInertia().toMatrix())
+    if as_printed:  # eq. 3.6 as printed: I_O = tr(Sigma) E - Sigma in place of Sigma = J[:3, :3]
+        S = J[:3, :3]
+        J[:3, :3] = np.trace(S) * np.eye(3) - S
     return J
 
 

@@ -22,7 +22,7 @@ from . import thesis
 from ._validation import as_vector
 from ._validation import frozen_array as _frozen
 from .dh import DHChain
-from .exceptions import InvalidInput, UnknownName
+from .exceptions import InvalidInput, InvalidParameter, UnknownName
 from .payload import Payload
 
 __all__ = ["Robot", "load_irb120", "load_example_robot", "EXAMPLE_ROBOTS"]
@@ -137,20 +137,41 @@ class Robot:
 
     def link_inertia(self, joint: int | None = None, frame: str | None = None) -> pin.Inertia:
         """Inertia of the body of ``joint`` (default: last), expressed in ``frame``
-        (a frame of that body; default: the joint frame)."""
+        (a frame attached to that body; default: the joint frame).
+
+        Raises:
+            InvalidInput: ``joint`` is not a joint index, or ``frame`` is attached to another joint.
+            UnknownName: the model has no frame ``frame``.
+        """
         j = self.last_joint if joint is None else int(joint)
         if not 1 <= j <= self.last_joint:
             raise InvalidInput(f"joint must be in 1..{self.last_joint}, got {joint}")
         I = self.model.inertias[j]
         if frame is None:
             return pin.Inertia(I)
-        return self.T_last_joint_frame(frame).actInv(I) if j == self.last_joint else pin.Inertia(I)
+        f = self.model.frames[self.frame_id(frame)]
+        if f.parentJoint != j:
+            raise InvalidInput(
+                f"frame {frame!r} is attached to joint {f.parentJoint} ({self.model.names[f.parentJoint]!r}), "
+                f"expected a frame of the body of joint {j} ({self.model.names[j]!r})"
+            )
+        return f.placement.actInv(I)  # type: ignore[no-any-return]
 
     def random_configuration(self, rng: np.random.Generator, margin: float = 0.0) -> np.ndarray:
-        """A uniform random q within the limits shrunk by ``margin`` [rad] on each side."""
-        lo = self.q_lower + margin
-        hi = self.q_upper - margin
-        return rng.uniform(lo, hi)
+        """A uniform random q within the limits shrunk by ``margin`` [rad] on each side.
+
+        Raises:
+            InvalidParameter: ``margin`` is negative, not finite, or more than half a joint's range.
+        """
+        margin = float(margin)
+        half = 0.5 * (self.q_upper - self.q_lower)
+        if not (np.isfinite(margin) and margin >= 0.0 and np.all(margin <= half)):
+            j = int(np.argmin(half))
+            raise InvalidParameter(
+                f"margin must be in [0, {half[j]:.6g}] rad (half the smallest joint range, joint {j + 1}: "
+                f"[{self.q_lower[j]:.6g}, {self.q_upper[j]:.6g}] rad), got {margin!r}"
+            )
+        return rng.uniform(self.q_lower + margin, self.q_upper - margin)
 
     def within_limits(self, q: npt.ArrayLike, tol: float = 1e-9) -> bool:
         """True if q lies within the position limits (to ``tol`` rad)."""

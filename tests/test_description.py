@@ -90,3 +90,16 @@ def test_origin_reading_of_link_2_matches_the_public_cad_values():
     I = link_inertias_in_urdf()[1]
     ros = np.array([0.0603, 0.0416, 0.0260])
     np.testing.assert_allclose(np.diag(I.inertia), ros, rtol=0.02)
+
+
+def test_load_irb120_does_not_import_the_urdf_writers():
+    """yourdfpy (with trimesh) and lxml cost ~0.4 s to import; loading the committed URDF needs neither."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, irb120_adapt; irb120_adapt.load_irb120(); "
+        "print(sorted(m for m in ('yourdfpy', 'trimesh', 'lxml') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"

@@ -163,3 +163,17 @@ def test_overflow_is_reported():
     r = load_irb120()
     with pytest.raises(InvalidInput, match="not finite for finite inputs"):
         dy.rnea(r, np.zeros(6), np.full(6, 1e200), np.zeros(6))
+
+
+def test_checked_state_fast_path_and_names(irb120):
+    from irb120_adapt.dynamics import _checked_q, _checked_qv, _checked_state
+
+    q, v, a = np.full(6, 0.1), np.full(6, 0.2), np.full(6, 0.3)
+    out = _checked_state(6, 6, q, v, a)
+    assert all(x is y for x, y in zip(out, (q, v, a), strict=True))  # no copy on the fast path
+    assert _checked_qv(6, 6, q, v)[1] is v and _checked_q(6, q) is q
+    np.testing.assert_array_equal(_checked_state(6, 6, list(q), v, a)[0], q)  # converted
+    with pytest.raises(InvalidInput, match=r"tau must have shape \(6,\)"):
+        _checked_state(6, 6, q, v, np.zeros(5), "tau")
+    with pytest.raises(InvalidInput, match="q must be finite"):
+        _checked_q(6, np.full(6, np.nan))

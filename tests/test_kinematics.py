@@ -13,7 +13,14 @@ from hypothesis import strategies as st
 
 from irb120_adapt import thesis
 from irb120_adapt.dh import DHChain, dh_angles_from_q, dh_forward, q_from_dh_angles
-from irb120_adapt.exceptions import InvalidInput, InvalidRotation, UnknownName, UnreachablePose, UnsupportedRobot
+from irb120_adapt.exceptions import (
+    InvalidInput,
+    InvalidParameter,
+    InvalidRotation,
+    UnknownName,
+    UnreachablePose,
+    UnsupportedRobot,
+)
 from irb120_adapt.kinematics import (
     IK_SLOTS,
     equivalent_configurations,
@@ -501,6 +508,40 @@ def test_bad_batches_raise_typed_errors(robot):
         ik_batch(robot, bad)
     with pytest.raises(InvalidInput, match=r"q_near must be finite with shape \(6,\) or \(5, 6\)"):
         ik_batch(robot, Ts, q_near=np.zeros((4, 6)))
+
+
+def test_batch_q4_shape_is_checked(robot):
+    Ts = np.tile(fk(robot, np.zeros(6)).homogeneous, (5, 1, 1))  # q5 = 0: degenerate wrist, q4 is used
+    with pytest.raises(InvalidInput, match=r"q4 must be a scalar or have shape \(5,\).*got shape \(3,\)"):
+        ik_batch(robot, Ts, q4=np.zeros(3))
+    with pytest.raises(InvalidInput, match=r"shape \(5,\).*got shape \(5, 1\)"):
+        ik_batch(robot, Ts, q4=np.zeros((5, 1)))
+    with pytest.raises(InvalidInput, match="q4 must be a number"):
+        ik_batch(robot, Ts, q4="up")
+    with pytest.raises(InvalidInput, match="q4 must be finite"):
+        ik_batch(robot, Ts, q4=[0.0, 0.1, np.nan, 0.0, 0.0])
+    q4 = np.linspace(-0.5, 0.5, 5)
+    per_pose, scalar = ik_batch(robot, Ts, q4=q4), ik_batch(robot, Ts, q4=0.3)
+    ok = per_pose.valid & per_pose.wrist_singular
+    assert ok.any()
+    np.testing.assert_allclose(np.broadcast_to(q4[:, None], ok.shape)[ok], per_pose.q[..., 3][ok], atol=1e-12)
+    np.testing.assert_allclose(scalar.q[..., 3][ok], 0.3, atol=1e-12)
+
+
+@pytest.mark.parametrize("weights", [[1, 1, 1, -1, 1, 1], [0.0] * 6, [1, 1, np.nan, 1, 1, 1], [np.inf] + [1] * 5])
+def test_nearest_weights_are_checked(robot, weights):
+    q = np.array([0.2, 0.3, -0.2, 0.4, 0.8, -0.3])
+    T = fk(robot, q).homogeneous
+    kind = InvalidParameter if np.all(np.isfinite(weights)) else InvalidInput
+    word = ">= 0 with at least one > 0" if kind is InvalidParameter else "finite"
+    with pytest.raises(kind, match=word):
+        ik(robot, T).nearest(q, weights=weights)
+    with pytest.raises(kind, match=word):
+        ik_batch(robot, T[None]).nearest(q, weights=weights)
+    with pytest.raises(kind, match=word):
+        ik_nearest(robot, T, q, weights=weights)
+    w = [1, 1, 1, 0, 1, 1]  # a zero weight is allowed
+    np.testing.assert_allclose(ik(robot, T)[ik(robot, T).nearest(q, weights=w)], q, atol=1e-9)
 
 
 @pytest.mark.parametrize("extra", [0.1, 0.5])

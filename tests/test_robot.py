@@ -9,6 +9,7 @@ import pytest
 from irb120_adapt import (
     EXAMPLE_ROBOTS,
     InvalidInput,
+    InvalidParameter,
     NonPhysicalInertia,
     Payload,
     UnknownName,
@@ -132,3 +133,56 @@ def test_payload_shapes_are_checked():
         Payload.sphere(1.0, -0.1)
     with pytest.raises(UnknownName, match="1.5kg"):
         Payload.thesis("2kg")
+
+
+def _with_probe_frame(robot, joint, placement):
+    """A copy of robot with a frame 'probe' on the body of ``joint`` at ``placement``."""
+    from dataclasses import replace
+
+    model = pin.Model(robot.model)
+    parent = model.getFrameId(model.names[joint])
+    model.addFrame(pin.Frame("probe", joint, parent, placement, pin.FrameType.OP_FRAME))
+    return replace(robot, model=model, data=model.createData())
+
+
+def test_link_inertia_in_a_frame_of_any_link(irb120, rng):
+    placement = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3) * 0.1)
+    robot = _with_probe_frame(irb120, 3, placement)
+    I_joint = robot.link_inertia(3)
+    I_probe = robot.link_inertia(3, frame="probe")
+    # independent check: the same body seen from the world through either frame
+    q = robot.random_configuration(rng)
+    pin.framesForwardKinematics(robot.model, robot.data, q)
+    oMi, oMf = robot.data.oMi[3], robot.data.oMf[robot.frame_id("probe")]
+    np.testing.assert_allclose(oMf.act(I_probe).matrix(), oMi.act(I_joint).matrix(), atol=1e-12)
+    assert not np.allclose(I_probe.lever, I_joint.lever)
+    # the last link and its dh6 frame, as before
+    np.testing.assert_allclose(
+        irb120.link_inertia(frame="dh6").matrix(),
+        irb120.model.frames[irb120.payload_frame_id].placement.actInv(irb120.model.inertias[6]).matrix(),
+    )
+
+
+def test_link_inertia_refuses_a_frame_of_another_link(irb120):
+    words = r"'dh6' is attached to joint 6 \('joint_6'\).*body of joint 3 \('joint_3'\)"
+    with pytest.raises(InvalidInput, match=words):
+        irb120.link_inertia(3, frame="dh6")
+    with pytest.raises(InvalidInput, match="attached to joint 3"):
+        irb120.link_inertia(6, frame="link_3")
+    with pytest.raises(UnknownName, match="gripper"):
+        irb120.link_inertia(3, frame="gripper")
+
+
+@pytest.mark.parametrize("margin", [1.6, -0.1, np.nan, np.inf])
+def test_random_configuration_margin_is_checked(irb120, rng, margin):
+    # smallest half range on the IRB120: joint 3, [-110, 70] deg -> 90 deg = 1.5708 rad
+    with pytest.raises(InvalidParameter, match=r"margin must be in \[0, 1\.5708\] rad.*joint 3"):
+        irb120.random_configuration(rng, margin=margin)
+
+
+def test_random_configuration_stays_inside_the_margin(irb120, rng):
+    q = np.array([irb120.random_configuration(rng, margin=0.5) for _ in range(200)])
+    assert np.all(q >= irb120.q_lower + 0.5) and np.all(q <= irb120.q_upper - 0.5)
+    half = 0.5 * (irb120.q_upper - irb120.q_lower)
+    q3 = irb120.random_configuration(rng, margin=half.min())[2]  # the whole range shrunk to its middle
+    np.testing.assert_allclose(q3, 0.5 * (irb120.q_lower[2] + irb120.q_upper[2]))

@@ -7,7 +7,13 @@ import pinocchio as pin
 import pytest
 
 from irb120_adapt import Payload
-from irb120_adapt.exceptions import InvalidParameter, JointLimitViolation, SingularConfiguration, UnreachablePose
+from irb120_adapt.exceptions import (
+    InvalidInput,
+    InvalidParameter,
+    JointLimitViolation,
+    SingularConfiguration,
+    UnreachablePose,
+)
 from irb120_adapt.kinematics import fk
 from irb120_adapt.trajectory import (
     HelixPath,
@@ -263,6 +269,65 @@ def test_bad_cartesian_times_and_modes(irb120, line_poses):
         cartesian_line(irb120, T0, Tf, duration=1.0, orientation="euler")
 
 
+def test_solve3_is_linalg_solve(rng):
+    from irb120_adapt.trajectory.cartesian import _solve3
+
+    for _ in range(200):
+        J = rng.normal(size=(6, 6))  # _solve3 reads the upper-left 3 x 3 only
+        e = rng.normal(size=3)
+        if np.linalg.cond(J[:3, :3]) > 1e6:
+            continue
+        np.testing.assert_allclose(_solve3(J, e), np.linalg.solve(J[:3, :3], e), rtol=1e-9, atol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def tilted(irb120):
+    """The IRB120 on a tilted base (no analytic IK): J[2, 0] != 0, unlike an arm on a floor."""
+    from dataclasses import replace
+
+    model = pin.Model(irb120.model)
+    model.jointPlacements[1] = pin.SE3(pin.exp3(np.array([0.4, -0.3, 0.0])), np.zeros(3)) * model.jointPlacements[1]
+    return replace(irb120, model=model, data=model.createData(), dh=None)
+
+
+@pytest.mark.parametrize("mode", ["thesis", "pose"])
+def test_line_on_a_tilted_base(tilted, mode, monkeypatch):
+    from irb120_adapt.trajectory import cartesian
+
+    qa, qb = np.array([-0.6, 0.3, -0.2, 0.4, 0.9, -0.5]), np.array([-0.2, 0.5, -0.4, 0.2, 0.7, -0.1])
+    Ta, Tb = fk_matrix(tilted, qa), fk_matrix(tilted, qb)
+    calls = []
+    jacobian = cartesian._Solver._jacobian
+    monkeypatch.setattr(cartesian._Solver, "_jacobian", lambda self, q: calls.append(1) or jacobian(self, q))
+    tr = cartesian_line(tilted, Ta, Tb, duration=2.0, dt=0.01, orientation=mode, q_near=qa)
+    assert len(calls) <= 3 * len(tr.t)  # Newton from the extrapolated guess: one step and the check
+    p_fk = _fk_all(tilted, tr.q)[:, :3, 3]
+    assert _distance_to_line(p_fk, Ta[:3, 3], Tb[:3, 3]).max() < 1e-12
+    np.testing.assert_allclose(tr.q[-1], qb, atol=1e-9)
+    J = np.array([pin.computeFrameJacobian(tilted.model, tilted.data, q, tilted.tool_frame_id,
+                  pin.LOCAL_WORLD_ALIGNED) for q in tr.q])  # fmt: skip
+    np.testing.assert_allclose(np.einsum("nij,nj->ni", J[:, :3], tr.qd), tr.V_ref[:, :3], atol=1e-9)
+
+
+def test_divergence_diagnosis(irb120, ur5, monkeypatch):
+    from irb120_adapt.trajectory import cartesian, ik
+
+    T = pin.SE3(R_DOWN, np.array([0.4, 0.0, 0.4]))
+    # no analytic IK and no q_near: the diagnosis cannot run, the error says what is known
+    with pytest.raises(SingularConfiguration, match="did not converge at t = 0.5000 s"):
+        cartesian._Solver(ur5, "pose", None)._diverged(0.5, 1e-3, T.homogeneous)
+    far = pin.SE3(R_DOWN, np.array([2.0, 0.0, 0.4]))
+    with pytest.raises(UnreachablePose, match="leaves the workspace at t = 0.5000 s"):
+        cartesian._Solver(irb120, "pose", None)._diverged(0.5, 1e-3, far.homogeneous)
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("a bug in the IK")
+
+    monkeypatch.setattr(ik, "solve_pose", broken)  # a bug is not swallowed as a singularity
+    with pytest.raises(RuntimeError, match="a bug in the IK"):
+        cartesian._Solver(irb120, "pose", None)._diverged(0.5, 1e-3, T.homogeneous)
+
+
 # ---------------------------------------------------------------- checks
 
 
@@ -283,6 +348,19 @@ def test_check_names_time_joint_value(irb120):
     with pytest.raises(IKBranchFlip, match="joint 1 jumps") as exc2:
         check_trajectory(irb120, _fake(q))
     assert exc2.value.joint == 0 and exc2.value.time == pytest.approx(0.02)
+
+
+@pytest.mark.parametrize("margin", [0.0, -0.5, 1.01, np.nan, "0.5", None])
+def test_velocity_margin_is_checked(irb120, margin):
+    with pytest.raises(InvalidParameter, match=r"velocity_margin must be in \(0, 1\]"):
+        check_trajectory(irb120, _fake(np.tile(Q_A, (3, 1))), velocity_margin=margin)
+
+
+def test_velocity_margin_scales_the_limit(irb120):
+    qd = np.tile(0.6 * irb120.v_max, (3, 1))
+    check_trajectory(irb120, _fake(np.tile(Q_A, (3, 1)), qd), velocity_margin=0.7, branch_flips=False)
+    with pytest.raises(JointLimitViolation, match="velocity"):
+        check_trajectory(irb120, _fake(np.tile(Q_A, (3, 1)), qd), velocity_margin=0.5, branch_flips=False)
 
 
 def test_torque_check(irb120):
@@ -308,6 +386,18 @@ def test_thesis_joint_trajectory_is_feasible(irb120):
     assert np.ptp(tr.q[:, 1]) > 0.7 and np.ptp(tr.q[:, 5]) > 2.0  # joint 2 and wrist rotation move
 
 
+def test_thesis_line_is_as_documented(irb120):
+    from irb120_adapt.trajectory import defaults
+
+    T0, Tf = thesis_line_poses(irb120)
+    d = Tf.translation - T0.translation
+    assert np.linalg.norm(d) == pytest.approx(0.589, abs=5e-4) and d[2] == pytest.approx(0.15)
+    assert "0.589 m line" in defaults.__doc__ and "rising 0.15 m" in defaults.__doc__
+    # the start turn is in degrees: -60 deg about the tool axis from pointing down
+    R_down = thesis_joint_start_pose(irb120).rotation
+    np.testing.assert_allclose(pin.log3(R_down.T @ T0.rotation), [0.0, 0.0, np.radians(-60.0)], atol=1e-12)
+
+
 @pytest.mark.parametrize("mode", ["thesis", "pose"])
 def test_thesis_line_is_feasible(irb120, mode):
     tr = thesis_cartesian_line(irb120, orientation=mode)
@@ -331,6 +421,10 @@ def test_plots(irb120):
     fig2 = plot_tool_path(tr, frames=5)
     x, y, _ = fig2.axes[0].lines[0].get_data_3d()
     np.testing.assert_allclose(x, tr.T_ref[:, 0, 3] * 1000.0)
-    with pytest.raises(ValueError, match="quantities"):
+    with pytest.raises(InvalidInput, match="quantities must be among"):
         plot_joint_trajectory(tr, ("tau",))
+    with pytest.raises(InvalidInput, match="quantities must be among"):
+        plot_joint_trajectory(tr, ())
+    with pytest.raises(InvalidInput, match="'test' trajectory has no Cartesian reference"):
+        plot_tool_path(_fake(np.tile(Q_A, (3, 1))))
     plt.close("all")

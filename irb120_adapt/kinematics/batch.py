@@ -113,9 +113,15 @@ def ik_batch(
             wrap = solver.wrap_constants_batch(th_ref)  # (6, 8, N)
             th1_ref, th4_keep = th_ref[:, 0], th_ref[:, 3]
     if q4 is not None:
-        q4a = np.broadcast_to(np.asarray(q4, dtype=float), (N,))
+        try:
+            q4a = np.asarray(q4, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InvalidInput(f"q4 must be a number or a numeric array of shape ({N},) [rad], got {q4!r}") from exc
+        if q4a.shape not in ((), (N,)):
+            raise InvalidInput(f"q4 must be a scalar or have shape ({N},) (one per pose), got shape {q4a.shape}")
         if not np.all(np.isfinite(q4a)):
-            raise InvalidInput("q4 must be finite")
+            raise InvalidInput("q4 must be finite (no NaN or inf)")
+        q4a = np.broadcast_to(q4a, (N,))
         th4_keep = solver.offset[3] + solver.sign[3] * q4a
 
     # Pose axis last throughout (long inner loops); D-H frame 6 in D-H frame 0 as components (N,).

@@ -328,7 +328,7 @@ def ik_nearest(
         T_base_tool0: Tool pose in the base frame, ``pin.SE3`` or (4, 4) [m].
         q_ref: Reference configuration [rad], shape (6,).
         within_limits_only: Consider only solutions within the joint limits.
-        weights: Per-joint weights of the distance, shape (6,); default all 1.
+        weights: Per-joint weights of the distance, shape (6,), >= 0 and not all zero; default all 1.
 
     Returns:
         Joint angles [rad], shape (6,).

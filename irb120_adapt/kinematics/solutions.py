@@ -11,7 +11,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._validation import as_vector
-from ..exceptions import InvalidInput, UnknownName
+from ..exceptions import InvalidInput, InvalidParameter, UnknownName
 
 if TYPE_CHECKING:
     from ..dh import DHChain
@@ -32,6 +32,16 @@ _DERIVED = frozenset(("theta", "within_limits", "elbow_singular", "wrist_singula
 def _frozen(x: np.ndarray) -> np.ndarray:
     x.setflags(write=False)
     return x
+
+
+def _weights(weights: npt.ArrayLike | None) -> np.ndarray:
+    """The joint weights of ``nearest``: six finite numbers >= 0, not all zero (default all 1)."""
+    if weights is None:
+        return np.ones(6)
+    w = as_vector(weights, 6, "weights")
+    if np.any(w < 0.0) or not np.any(w > 0.0):
+        raise InvalidParameter(f"weights must be >= 0 with at least one > 0, got {w.tolist()}")
+    return w
 
 
 def _check_label(kind: str, value: str | None, valid: tuple[str, str]) -> None:
@@ -171,9 +181,15 @@ class IKSolutions:
         or None if there is none (with ``within_limits_only``, none within the limits).
 
         Distances use the stored representatives; :func:`ik_nearest` solves with ``q_near=q_ref``
-        first so that joint 6 is already the equivalent nearest ``q_ref``."""
+        first so that joint 6 is already the equivalent nearest ``q_ref``. ``weights`` (6,) are
+        >= 0 and not all zero (default all 1).
+
+        Raises:
+            InvalidInput: q_ref or weights not six finite numbers.
+            InvalidParameter: a negative weight, or all weights zero.
+        """
         qr = as_vector(q_ref, 6, "q_ref")
-        w = np.ones(6) if weights is None else as_vector(weights, 6, "weights")
+        w = _weights(weights)
         if len(self) == 0:
             return None
         d = (((self.q - qr) ** 2) * w).sum(axis=1)
@@ -221,13 +237,19 @@ class IKBatch:
         Distances use the stored representatives: solve with ``q_near=q_ref`` so that joint 6
         (and any joint whose range spans a turn) is already the equivalent nearest ``q_ref``.
 
+        ``weights`` (6,) are >= 0 and not all zero (default all 1).
+
         Returns:
             (q, found): q [rad] shape (N, 6) (NaN rows where nothing was found), found shape (N,).
+
+        Raises:
+            InvalidInput: q_ref of the wrong shape or not finite; weights not six finite numbers.
+            InvalidParameter: a negative weight, or all weights zero.
         """
         qr = np.asarray(q_ref, dtype=float)
         if qr.shape not in ((6,), (len(self), 6)) or not np.all(np.isfinite(qr)):
             raise InvalidInput(f"q_ref must be finite with shape (6,) or ({len(self)}, 6), got shape {qr.shape}")
-        w = np.ones(6) if weights is None else as_vector(weights, 6, "weights")
+        w = _weights(weights)
         ok = self.within_limits if within_limits_only else self.valid
         d = np.where(ok, (((self.q - qr[..., None, :]) ** 2) * w).sum(axis=-1), np.inf)
         i = np.argmin(d, axis=1)

@@ -43,7 +43,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from .._validation import as_array, as_se3, check_rotation
-from ..exceptions import InvalidParameter, SingularConfiguration, UnreachablePose
+from ..exceptions import InvalidParameter, InvalidRotation, SingularConfiguration, UnreachablePose
 from ..robot import Robot
 from . import _kin
 from .base import Trajectory
@@ -209,7 +209,11 @@ class _Solver:
             solve_pose(self.robot, pin.SE3(T[:3, :3], T[:3, 3]), None, None, f"path pose at t = {t:.4f} s")
         except UnreachablePose as exc:
             raise UnreachablePose(f"the path leaves the workspace at t = {t:.4f} s: {exc}", exc.distance) from exc
-        except Exception:  # noqa: BLE001, S110 - diagnosis only; the error below says what failed
+        except (InvalidParameter, InvalidRotation):
+            # What solve_pose raises besides UnreachablePose: InvalidParameter when the robot has
+            # no analytic IK and no q_near to start Newton from (we have none here), InvalidRotation
+            # if the reference rotation were off SO(3). Either way only this diagnosis could not
+            # run; the path itself is known not to have converged, which the error below reports.
             pass
         raise SingularConfiguration(
             f"the joint solution along the path did not converge at t = {t:.4f} s (residual {res:.3g}): "
@@ -228,7 +232,13 @@ def _wrap(x: np.ndarray) -> np.ndarray:
 
 
 def _solve3(J: np.ndarray, e: np.ndarray) -> np.ndarray:
-    """Solve ``J[:3, :3] x = e`` by Cramer's rule (cheaper than LAPACK for one 3 x 3)."""
+    """Solve ``J[:3, :3] x = e`` by Cramer's rule (adjugate times e over det).
+
+    About 1.4 us against 4.4 us for ``np.linalg.solve`` on a 3 x 3 (it runs in every
+    Newton step of the thesis mode). ``tests/test_trajectory.py`` compares it with
+    ``np.linalg.solve`` on random matrices: a vertical first axis (``J[2, 0] = 0``)
+    hides errors in the terms of the third row.
+    """
     (a, b, c), (d, f, g), (h, i, k) = J[:3, :3].tolist()
     x, y, z = e.tolist()
     co0, co1, co2 = f * k - g * i, g * h - d * k, d * i - f * h
@@ -237,7 +247,7 @@ def _solve3(J: np.ndarray, e: np.ndarray) -> np.ndarray:
         [
             (x * co0 + b * (z * g - y * k) + c * (y * i - z * f)) / det,
             (a * (y * k - z * g) + x * co1 + c * (z * d - y * h)) / det,
-            (a * (z * f - y * i) + b * (x * h - z * d) + x * co2) / det,
+            (a * (z * f - y * i) + b * (y * h - z * d) + x * co2) / det,
         ]
     )
 

@@ -25,7 +25,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ..exceptions import Irb120AdaptError, JointLimitViolation, SingularConfiguration
+from ..exceptions import InvalidParameter, Irb120AdaptError, JointLimitViolation, SingularConfiguration
 from ..robot import Robot
 from . import _kin
 from .base import Trajectory
@@ -76,8 +76,9 @@ class TrajectoryReport:
         peak_velocity: max |qd| per joint [rad/s], (nv,).
         velocity_ratio: ``peak_velocity / v_max``, (nv,).
         peak_acceleration: max |qdd| per joint [rad/s^2], (nv,).
-        min_singularity: Smallest :func:`singularity_measure` (NaN if not computed).
-        min_singularity_time: Time of that minimum [s] (NaN if not computed).
+        min_singularity: Smallest :func:`singularity_measure` over the samples (always
+            measured, arm-only if the check was; the threshold only decides whether to raise).
+        min_singularity_time: Time of that minimum [s].
         max_step: Largest joint change between two samples [rad].
         peak_torque: max |tau| per joint [N m], (nv,), or None.
         torque_ratio: ``peak_torque / tau_max``, or None.
@@ -175,7 +176,10 @@ def check_trajectory(
             (``.time``, ``.joint``, ``.value``).
         SingularConfiguration: The measure falls below the threshold (``.time``, ``.measure``).
         IKBranchFlip: A joint jumps between samples (``.time``, ``.joint``, ``.value``).
+        InvalidParameter: ``velocity_margin`` is not in (0, 1].
     """
+    if not (isinstance(velocity_margin, (int, float, np.floating)) and 0.0 < velocity_margin <= 1.0):  # NaN fails
+        raise InvalidParameter(f"velocity_margin must be in (0, 1] (a fraction of v_max), got {velocity_margin!r}")
     t, q, qd = traj.t, traj.q, traj.qd
     lo, hi, vmax = robot.q_lower, robot.q_upper, robot.v_max
     tol = 1e-9

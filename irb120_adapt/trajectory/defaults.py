@@ -14,11 +14,12 @@ turns about its own axis.
   has one IK solution within the joint limits, front/below/down
   ``q = (-87.71, -0.76, -21.23, 0, 112.00, -87.71) deg``; the end pose is
   solved in front/below/up (:data:`THESIS_JOINT_CONFIGURATIONS`), which gives
-  back ``THESIS_JOINT_END_Q_DEG``: joint 5 goes from 112 to 30 deg without
-  crossing the wrist singularity (front/below/down would need q5 = -30 deg).
-  Joints move by 118, 46, 39, 90, 82 and 122 deg (joint 6 ends at -210 deg,
-  the representative of 150 deg nearest its start).
-- :func:`thesis_cartesian_line` (S1, S2): the tool0 origin on a 0.61 m line
+  back ``THESIS_JOINT_END_Q_DEG`` modulo 2 pi (joint 6 comes back as -210 deg,
+  the representative of 150 deg nearest its start; joints 1-5 exactly): joint
+  5 goes from 112 to 30 deg without crossing the wrist singularity
+  (front/below/down would need q5 = -30 deg). Joints move by 118, 46, 39, 90,
+  82 and 122 deg.
+- :func:`thesis_cartesian_line` (S1, S2): the tool0 origin on a 0.589 m line
   across the front of the robot, rising 0.15 m, in 3 s with 0.6 s ramps; the
   tool starts pointing down and ends tilted 45 deg forward and turned 150
   deg about its axis. Thesis orientation mode by default.
@@ -66,9 +67,9 @@ THESIS_JOINT_CONFIGURATIONS: tuple[dict[str, str], dict[str, str]] = (
 #: Duration of the default joint trajectory [s].
 THESIS_JOINT_DURATION: float = 3.0
 
-#: Default line start: tool0 origin in the base frame [m] and tool0 orientation as
-#: rotation vectors [rad] applied as ``R = R_down Exp(z)`` with R_down = the tool
-#: pointing down (eq. 6.4's orientation in the base frame) and z about the tool axis.
+#: Default line start: tool0 origin in the base frame [m], then the turn [deg] of tool0
+#: about its own axis, ``R = R_down Rz(turn)`` with R_down = the tool pointing down
+#: (eq. 6.4's orientation in the base frame).
 THESIS_LINE_START: tuple[tuple[float, float, float], float] = ((0.25, -0.30, 0.40), -60.0)
 #: Default line end: tool0 origin [m], then ``R = Ry(tilt) R_down Rz(turn)`` with (tilt, turn) [deg].
 THESIS_LINE_END: tuple[tuple[float, float, float], tuple[float, float]] = ((0.40, 0.25, 0.55), (-45.0, 90.0))

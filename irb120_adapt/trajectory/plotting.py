@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ..exceptions import MissingDependency
+from ..exceptions import InvalidInput, MissingDependency
 from .base import Trajectory
 
 __all__ = ["plot_joint_trajectory", "plot_tool_path"]
@@ -49,7 +49,7 @@ def plot_joint_trajectory(
     """
     bad = [x for x in quantities if x not in _QUANTITIES]
     if bad or not quantities:
-        raise ValueError(f"quantities must be among {sorted(_QUANTITIES)}, got {list(quantities)}")
+        raise InvalidInput(f"quantities must be among {sorted(_QUANTITIES)}, got {list(quantities)}")
     plt = _pyplot()
     fig, axes = plt.subplots(len(quantities), 1, sharex=True, figsize=(8, 2.6 * len(quantities)), squeeze=False)
     for ax, name in zip(axes[:, 0], quantities, strict=True):
@@ -82,7 +82,7 @@ def plot_tool_path(traj: Trajectory, *, title: str | None = None, frames: int = 
         The ``matplotlib.figure.Figure``.
     """
     if traj.T_ref is None:
-        raise ValueError(f"this {traj.kind!r} trajectory has no Cartesian reference to plot")
+        raise InvalidInput(f"this {traj.kind!r} trajectory has no Cartesian reference to plot")
     plt = _pyplot()
     fig = plt.figure(figsize=(6, 5))
     ax = fig.add_subplot(projection="3d")
