@@ -6,7 +6,7 @@ Sub-commands::
     irb120-adapt fk Q1 ... Qn [--deg] [--robot NAME] [--json]
     irb120-adapt ik --xyz X Y Z --rpy R P Y [--deg] [--shoulder S] [--elbow E] [--wrist W]
                     [--near Q1 ... Q6] [--json]
-    irb120-adapt reproduce [--out DIR]
+    irb120-adapt reproduce [--out DIR] [--no-figures] [--quiet]
     irb120-adapt playback RESULT [--html OUT] [--serve [--port P]] [--fps F] [--mesh-dir DIR]
 
 Positions are in metres; angles are radians unless ``--deg`` is given
@@ -187,10 +187,9 @@ def _cmd_ik(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from .report import reproduce
+    from .report import run_reproduce
 
-    reproduce(out_dir=args.out, progress=not args.quiet)
-    return 0
+    return int(run_reproduce(args))
 
 
 def _cmd_playback(args: argparse.Namespace) -> int:
@@ -229,9 +228,10 @@ def _parser() -> argparse.ArgumentParser:
     common(k)
     k.set_defaults(func=_cmd_ik)
 
+    from .report import add_reproduce_arguments
+
     r = sub.add_parser("reproduce", help="run the thesis scenarios S1-S4 and write tables, figures, results.json")
-    r.add_argument("--out", default="out", help="output folder (default: ./out)")
-    r.add_argument("--quiet", action="store_true", help="no progress output")
+    add_reproduce_arguments(r)
     r.set_defaults(func=_cmd_reproduce)
 
     from .viz import add_playback_arguments  # meshcat itself is imported only when played

@@ -41,7 +41,7 @@ import pinocchio as pin
 
 from . import thesis
 from ._validation import as_vector
-from .dynamics import _fail, _finite, _ok
+from .dynamics import _checked_qv, _checked_state, _fail, _finite
 from .exceptions import InvalidInput, InvalidParameter, NonPhysicalInertia, UnknownName
 
 __all__ = [
@@ -114,9 +114,7 @@ def joint_torque_regressor(robot: Any, q: npt.ArrayLike, v: npt.ArrayLike, a: np
         Y, (nv, 10 * (njoints - 1)); columns 10 (j - 1) .. 10 j - 1 belong to joint j's body.
     """
     model = robot.model
-    nv = model.nv
-    if not (_ok(q, model.nq) and _finite(q) and _ok(v, nv) and _ok(a, nv)):
-        q, v, a = as_vector(q, model.nq, "q"), as_vector(v, nv, "v"), as_vector(a, nv, "a")
+    q, v, a = _checked_state(model.nq, model.nv, q, v, a)
     Y = pin.computeJointTorqueRegressor(model, robot.data, q, v, a)
     return Y if _finite(Y) else _fail(Y, (("q", q), ("v", v), ("a", a)), "regressor")  # type: ignore[arg-type]
 
@@ -210,28 +208,29 @@ class ParameterSet:
         """
         return self._W_map, self._pi_fixed_joint
 
-    def contracted_regressor(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, y: np.ndarray) -> np.ndarray:
+    def _contracted_regressor(self, Jy: np.ndarray, model: Any, data: Any) -> np.ndarray:
         """``W(q, v, a)^T y`` without forming the whole regressor, (size,). No input checks (hot path).
 
         The last body's torque on the joints is ``J^T Y_b(v_b, a_b) pi`` with J its
         joint Jacobian and ``Y_b`` its body regressor (both local), so
-        ``W^T y = G^T Y_b^T (J y)``: one RNEA for the body's velocity and
-        acceleration (with gravity), the body regressor and the Jacobian, instead
-        of the ``nv x 10 n`` joint-torque regressor.
+        ``W^T y = G^T Y_b^T (J y)``: the body regressor from kinematics already
+        computed, instead of the ``nv x 10 n`` joint-torque regressor. Used by the
+        simulator's adaptive stage kernel (:mod:`irb120_adapt.control._kernel`),
+        where the plant's ABA has just computed them.
+
+        Args:
+            Jy: ``J y``, the last joint's Jacobian (local frame, e.g. ``pin.getJointJacobian(..., pin.LOCAL)``)
+                times y, (6,).
+            model, data: A model with the set's kinematics (tree, joint placements and gravity; the
+                inertias do not matter) whose data holds the last body's velocity and acceleration
+                at (q, v, a), as left by ``pin.rnea`` or ``pin.aba``.
         """
-        model, data = self._robot.model, self._robot.data
-        j = self.last_joint
-        Jy = pin.computeJointJacobian(model, data, q, j).dot(y)  # local frame of joint j
-        pin.rnea(model, data, q, v, a)
-        return Jy.dot(pin.jointBodyRegressor(model, data, j)).dot(self._W_map)
+        return Jy.dot(pin.jointBodyRegressor(model, data, self.last_joint)).dot(self._W_map)
 
     # ---- checks ------------------------------------------------------------------
 
     def _state(self, q: Any, v: Any, a: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        nq, nv = self._nq_nv
-        if _ok(q, nq) and _ok(v, nv) and _ok(a, nv) and _finite(q):
-            return q, v, a
-        return as_vector(q, nq, "q"), as_vector(v, nv, "v"), as_vector(a, nv, "a")
+        return _checked_state(*self._nq_nv, q, v, a)  # type: ignore[return-value]
 
     # ---- regressor ---------------------------------------------------------------
 
@@ -387,11 +386,7 @@ class ParameterSet:
             D_hat (nv, nv) [kg m^2] and H_hat = h + c (nv,) [N m].
         """
         model, data = self.model_with(theta)
-        nv = model.nv
-        if _ok(q, model.nq) and _finite(q) and _ok(v, nv):
-            qa, va = q, v
-        else:
-            qa, va = as_vector(q, model.nq, "q"), as_vector(v, nv, "v")
+        qa, va = _checked_qv(model.nq, model.nv, q, v)
         M = pin.crba(model, data, qa)
         H = pin.nonLinearEffects(model, data, qa, va)
         if not (_finite(M) and _finite(H)):

@@ -26,8 +26,8 @@ from . import thesis
 from ._io import write_json_atomic as _write_json
 from .exceptions import Irb120AdaptError, MissingDependency
 
-__all__ = ["reproduce", "reproduce_main", "format_tables", "format_tuning", "write_json_atomic", "package_versions",
-           "plot_all", "write_playbacks"]
+__all__ = ["reproduce", "reproduce_main", "add_reproduce_arguments", "run_reproduce", "format_tables",
+           "format_tuning", "write_json_atomic", "package_versions", "plot_all", "write_playbacks"]
 
 _PKGS = ("irb120_adapt", "pin", "numpy", "scipy", "matplotlib", "example-robot-data")
 
@@ -295,16 +295,35 @@ def reproduce(out_dir: Path | str = "out", progress: bool = True, figures: bool 
     return doc
 
 
+def add_reproduce_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Add the ``reproduce`` arguments to ``parser`` (for a CLI sub-command; see :func:`run_reproduce`)."""
+    parser.add_argument("--out", default="out", help="output folder (default: ./out)")
+    parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures and the playback HTML "
+                        "(results.json and the .npz results are still written)")
+    parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    return parser
+
+
+def run_reproduce(args: argparse.Namespace) -> int:
+    """:func:`reproduce` for arguments parsed by :func:`add_reproduce_arguments`; returns the exit code (0).
+
+    The package's typed errors propagate (``irb120-adapt`` prints them and exits with 2).
+    """
+    reproduce(args.out, progress=not args.quiet, figures=not args.no_figures)
+    return 0
+
+
 def reproduce_main(argv: Sequence[str] | None = None) -> int:
-    """``irb120-adapt reproduce [--out DIR] [--no-figures] [--quiet]``; returns the exit code."""
-    ap = argparse.ArgumentParser(prog="irb120-adapt reproduce", description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="out", help="output folder (default: out)")
-    ap.add_argument("--no-figures", action="store_true", help="skip the PNG figures and playback HTML")
-    ap.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    """``irb120-adapt reproduce [--out DIR] [--no-figures] [--quiet]`` on its own; returns the exit code.
+
+    The same arguments and code path as the ``reproduce`` sub-command of :func:`irb120_adapt.cli.main`
+    (:func:`add_reproduce_arguments`, :func:`run_reproduce`); a typed error is printed, exit code 2.
+    """
+    ap = add_reproduce_arguments(argparse.ArgumentParser(prog="irb120-adapt reproduce",
+                                                         description=__doc__.splitlines()[0]))
     args = ap.parse_args(list(argv) if argv is not None else None)
     try:
-        reproduce(args.out, progress=not args.quiet, figures=not args.no_figures)
+        return run_reproduce(args)
     except Irb120AdaptError as exc:
-        sys.stderr.write(f"irb120-adapt reproduce: {exc}\n")
+        sys.stderr.write(f"irb120-adapt reproduce: error: {exc}\n")
         return 2
-    return 0

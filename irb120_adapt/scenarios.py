@@ -20,22 +20,30 @@ turns, within the position, velocity and 3 kg torque limits like the leg
 itself); "after adaptation" is the second half (15-30 s). Each run reports
 the condition number of its Gamma-scaled excitation (:func:`excitation`).
 
-**Step (S3, S4).** RK4 with h = :data:`ADAPTIVE_STEP` = 0.002 s, not the
+**Step (S3, S4).** RK4 with h = :data:`ADAPTIVE_STEP` = 0.0015 s, not the
 thesis's 0.01 s. With the thesis's Gamma (eq. 5.38) and this model the
 adaptation loop of eq. 5.41 runs at ~400 rad/s at the nominal estimate and
-~630 rad/s at the 3 kg composite (:func:`excitation` reports both): h = 0.01 s
-(omega h = 4) is outside RK4's stability region. ``simulate`` checks omega h
-<= 1 before the run at the initial estimate, and after it along the reference
-at the estimates the run visited (warning beyond omega h = 2; recorded in
-``SimResult.info["adaptation_omega_h"]``, ~1.26 for S3 3 kg). Measured on
-S3 3 kg over two legs (tests/test_simulation.py): h = 0.002 s agrees with
-h = 0.001 s and 0.0005 s to < 0.001 % in the final mass and < 0.001 mm in r6z,
-with RK4's order; h = 0.004 s (omega h 1.6 at the start, ~2.5 at the
-composite) is off by +11 % in mass. The
+speeds up as the estimate moves: along the reference at the final estimate
+~560 / ~750 rad/s for 1.5 / 3 kg (:func:`excitation` reports both), and at
+the estimates a run visits up to ~750 / ~980 rad/s. h = 0.01 s (omega h = 4
+at the start) is outside RK4's stability region (2.785 on the real axis, 2.83
+on the imaginary axis). ``simulate`` checks omega h <= 1 before the run at the
+initial estimate (0.60 here), and after it along the reference at the
+estimates the run visited (warning beyond omega h = 2, see
+:data:`~irb120_adapt.control.adaptive.ADAPTATION_RUN_FACTOR`; recorded in
+``SimResult.info["adaptation_omega_h"]``: ~1.47 for S3 3 kg, ~1.12 for
+1.5 kg, ~0.62 for S4). Measured on S3 3 kg (30 s, and two legs), final
+estimates against h = 0.0005 s: h = 0.001 to 0.003 s (run peak omega h 0.98 to
+2.95) agree to < 0.001 % in mass and < 0.001 mm in r6z; h = 0.004 s (3.9) is
+off by +5 to +10 % in mass. 1.5 ms rather than the 2 ms that is still
+accurate keeps S3 3 kg's peak (1.97 at 2 ms) clearly below the warning
+threshold, for ~0.2 s more per run. The
 thesis's h is still available: ``run_scenario("S3", h=0.01, gamma=...)`` with
-Gamma scaled by (1 / (omega 0.01))^2 ~ 0.06 so that omega h <= 1
-(:func:`~irb120_adapt.simulation.simulate` rejects an unresolved loop),
-at the price of a ~10 times slower convergence.
+Gamma scaled by about (1 / (omega 0.01))^2 (omega grows as sqrt(Gamma)): 0.06
+is just rejected (omega h 1.01 at the start;
+:func:`~irb120_adapt.simulation.simulate` rejects an unresolved loop), 0.05
+runs (peak omega h 1.49), at the price of a much slower convergence (S3 3 kg:
+mass still -22 % after 30 s, Cartesian error after 15 s up to 0.9 mm).
 """
 
 from __future__ import annotations
@@ -85,7 +93,7 @@ class ScenarioSpec:
 
 
 #: RK4 step of the adaptive scenarios [s]: see the module docstring.
-ADAPTIVE_STEP = 0.002
+ADAPTIVE_STEP = 0.0015
 #: Forth-and-back legs of the 4-3-4 move in S3/S4 (10 legs of 3 s: 30 s).
 ADAPTIVE_CYCLES = 10
 
@@ -179,7 +187,8 @@ def _stats(x: np.ndarray) -> dict[str, float]:
 def summarize(res: SimResult, t_split: float, exact: np.ndarray | None = None,
               payload: str = "none") -> dict[str, Any]:
     """Max and RMS of the joint error (largest |e_i| per step) [rad] and of the Cartesian error [m],
-    over the whole run, before and after ``t_split`` [s]; final estimates against Table 6.2 and the exact composite."""
+    over the whole run, before and after ``t_split`` [s]; final estimates against Tables 6.2 / 6.3 (when the
+    estimates are the thesis's P, ``thesis5``) and against the exact composite (when given)."""
     ej = np.abs(res.e).max(axis=1)
     ec = res.cartesian_error
     before, after = res.t < t_split, res.t >= t_split
@@ -193,16 +202,21 @@ def summarize(res: SimResult, t_split: float, exact: np.ndarray | None = None,
     }
     if res.estimates.size:
         final = res.estimates[-1]
-        table = np.array(thesis.PARAMETERS_TRUE[payload])
-        est = {"names": list(res.estimate_names), "final": final.tolist(), "thesis_true": table.tolist(),
-               "thesis_estimate": list(thesis.PARAMETERS_ESTIMATED[payload])}
+        est: dict[str, Any] = {"names": list(res.estimate_names), "final": final.tolist()}
+        # Tables 6.2 / 6.3 are in the thesis's coordinates P (thesis5); other sets (full10) have no table.
+        thesis_coordinates = tuple(res.estimate_names) == tuple(thesis.THESIS_PARAMETER_NAMES)
+        if thesis_coordinates:
+            table = np.array(thesis.PARAMETERS_TRUE[payload])
+            est["thesis_true"] = table.tolist()
+            est["thesis_estimate"] = list(thesis.PARAMETERS_ESTIMATED[payload])
         if exact is not None:
             est["exact"] = exact.tolist()
             est["error_vs_exact"] = (final - exact).tolist()
             est["relative_error_vs_exact"] = ((final - exact) / np.abs(exact)).tolist()
             est["mass_error_percent"] = float(100.0 * (final[0] - exact[0]) / exact[0])
             est["r6z_error_mm"] = float(1000.0 * (final[4] - exact[4]))
-        est["error_vs_thesis_true"] = (final - table).tolist()
+        if thesis_coordinates:
+            est["error_vs_thesis_true"] = (final - table).tolist()
         est["min"] = res.estimates.min(axis=0).tolist()
         est["max"] = res.estimates.max(axis=0).tolist()
         out["estimates"] = est

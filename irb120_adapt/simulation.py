@@ -9,8 +9,9 @@ plant (the true Robot, payload included) gives the acceleration by ABA, and
 the controller's state derivative uses that acceleration (the adaptive law
 5.41 needs the actual qdd: in simulation it is exact; a real robot would
 need a filtered estimate). Estimates are advanced with the controller's
-projected update and every stage state is kept in the box, so they never
-leave their bounds (see :mod:`irb120_adapt.control.projection`).
+projected update, evaluated at each stage's estimate clamped to the box (by
+the stage kernel), and every step's state is clipped to the box, so no
+recorded estimate leaves its bounds (see :mod:`irb120_adapt.control.projection`).
 
 The reference at every stage time is evaluated once before the loop
 (``Trajectory.at_many``, vectorized for the 4-3-4 moves), and the Cartesian
@@ -36,12 +37,15 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import InvalidInput, InvalidParameter, SimulationDiverged
+from .exceptions import InvalidInput, InvalidParameter, SimulationDiverged, UnknownName
 
 if TYPE_CHECKING:
     from .robot import Robot
 
-__all__ = ["Controller", "SimResult", "simulate", "OrderCheck", "rk4_order_check"]
+__all__ = ["Controller", "SimResult", "simulate", "OrderCheck", "rk4_order_check", "INTEGRATORS"]
+
+#: The ``integrator`` names :func:`simulate` accepts: the fixed-step RK4, then scipy's ``solve_ivp`` methods.
+INTEGRATORS: tuple[str, ...] = ("rk4", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 
 class Controller(Protocol):
@@ -158,8 +162,20 @@ def _reference_table(trajectory: Any, times: np.ndarray) -> np.ndarray:
 
 
 def _steps(t0: float, t_final: float, h: float) -> int:
-    n = int(math.floor((t_final - t0) / h + 1e-9))
-    return max(n, 1)
+    """Number of steps h from t0 to t_final; InvalidParameter unless the span is a whole number of steps.
+
+    The tolerance is 1e-9 of a step (relative to the number of steps beyond one), as
+    :func:`irb120_adapt.trajectory.joint.sample_times`, so a span such as 30 s / 0.002 s is
+    accepted despite rounding, while 0.555 s / 0.01 s (55.5 steps) is not silently cut to 0.55 s.
+    """
+    steps = (t_final - t0) / h
+    n = int(round(steps))
+    if n < 1 or abs(steps - n) > 1e-9 * max(1.0, steps):
+        raise InvalidParameter(
+            f"the simulated span t_final - t0 = {t_final - t0:g} s must be a whole number of steps h = {h:g} s, "
+            f"got {steps:.6g} steps (choose t_final = t0 + n h)"
+        )
+    return n
 
 
 #: Reference samples at which the adaptation loop's frequency is evaluated before a run (the largest
@@ -174,7 +190,8 @@ def _check_run(controller: Any, rec: _Record, ref: np.ndarray, n: int, h: float)
     """The adaptation loop's largest omega h over the run, at the estimates it visited; warns beyond the limit.
 
     The check before the run sees only the initial estimate, and the loop speeds up as the estimate
-    moves (with the thesis's Gamma, by ~1.6 from the nominal link to the 3 kg composite). Here the
+    moves (with the thesis's Gamma on S3 3 kg, by up to ~2.45: from ~400 rad/s at the nominal link to
+    ~980 rad/s at the estimates the run visits). Here the
     frequency is evaluated like before the run, along the reference (``ref``: (n, 3, nv) at the
     steps), but at each sample's estimate (the plant's own transient accelerations would only add
     spikes of a few steps, which RK4 resolves).
@@ -237,21 +254,23 @@ def simulate(
     The state is the flat vector ``x = [q, qd, z]`` (z: integral of e, then
     the estimates); every RK4 stage calls the controller's stage kernel
     (controller torque, plant ABA, ``dx/dt``; see :mod:`irb120_adapt.control._kernel`).
-    Stage states and steps keep the estimates inside their box (the projected
-    ODE, see :mod:`irb120_adapt.control.projection`).
+    The kernel evaluates each stage at its estimate clamped to the box, and each
+    step's state is clipped to the box (the projected ODE, see
+    :mod:`irb120_adapt.control.projection`).
 
     Args:
         plant: The true robot (with its payload); its dynamics are computed by ABA.
         controller: A :class:`~irb120_adapt.control.PIDComputedTorque` or
             :class:`~irb120_adapt.control.AdaptiveComputedTorque` (built on its own model).
         trajectory: A Trajectory (``.t0``, ``.tf``, ``.nv``, exact ``.at(t)``).
-        t_final: End time [s], default ``trajectory.tf``; must not exceed it.
+        t_final: End time [s], default ``trajectory.tf``; must not exceed it, and
+            ``t_final - t0`` must be a whole number of steps h (to 1e-9 of a step).
         h: Fixed RK4 step [s] (eq. 3.19; thesis 0.01 s), in (0, controller.max_step()].
         q0, qd0: Initial plant state, default the reference at t0.
         integrator: ``"rk4"`` (fixed step) or a ``scipy.integrate.solve_ivp``
-            method (``"RK45"``, ``"DOP853"``), then recorded every h.
-        max_error: A joint error beyond this [rad] counts as runaway.
-        max_speed_factor: A speed beyond this times the velocity limit counts as runaway.
+            method (``"RK45"``, ``"DOP853"``, ...: :data:`INTEGRATORS`), then recorded every h.
+        max_error: A joint error beyond this [rad] counts as runaway; > 0 (``inf``: never).
+        max_speed_factor: A speed beyond this times the velocity limit counts as runaway; > 0 (``inf``: never).
         rtol, atol: solve_ivp tolerances.
         progress: Called with the fraction done (0..1) about every 5 %.
 
@@ -259,10 +278,17 @@ def simulate(
         The SimResult.
 
     Raises:
-        InvalidParameter: h <= 0, h too large for the gains, t_final beyond the trajectory.
+        InvalidParameter: h <= 0, h too large for the gains, t_final beyond the trajectory or not a
+            whole number of steps after t0, max_error or max_speed_factor not > 0.
+        UnknownName: ``integrator`` not in :data:`INTEGRATORS`.
         SimulationDiverged: Non-finite or runaway state; ``.partial`` holds the
             SimResult up to the failure and ``.time`` its time.
     """
+    if not isinstance(integrator, str) or integrator not in INTEGRATORS:
+        raise UnknownName("integrator", integrator, INTEGRATORS)
+    for name, value, unit in (("max_error", max_error, "rad"), ("max_speed_factor", max_speed_factor, "")):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0.0:
+            raise InvalidParameter(f"{name} must be > 0{' ' + unit if unit else ''} (inf: no limit), got {value!r}")
     _check_controller(plant, controller)
     if trajectory.nv != plant.nv:
         raise InvalidInput(f"trajectory has {trajectory.nv} joints, the plant has {plant.nv}")
@@ -278,7 +304,7 @@ def simulate(
     _check_step(controller, trajectory, h, tf)
     n = _steps(t0, tf, h)
     times = t0 + h * np.arange(n + 1)
-    times[-1] = min(times[-1], trajectory.tf)
+    times[-1] = tf  # t0 + n h up to rounding (checked by _steps)
     nv = plant.nv
     z0 = np.asarray(controller.initial_state(), dtype=float)
     size = 2 * nv + z0.size
@@ -416,11 +442,7 @@ def _solve_ivp(kernel: Any, trajectory: Any, times: np.ndarray, x0: np.ndarray, 
         kernel(xx, r, qdd, dx)
         return dx.copy()
 
-    try:
-        sol = solve_ivp(f, (times[0], times[-1]), x0, method=method, t_eval=times, rtol=rtol, atol=atol,
-                        max_step=h)
-    except ValueError as exc:
-        raise InvalidParameter(f"solve_ivp failed ({exc}); integrator must be 'rk4' or a solve_ivp method") from exc
+    sol = solve_ivp(f, (times[0], times[-1]), x0, method=method, t_eval=times, rtol=rtol, atol=atol, max_step=h)
     for k in range(sol.y.shape[1]):
         x = sol.y[:, k].copy()
         if bounded:  # a tolerance-controlled step may graze a bound: keep the record inside it

@@ -181,7 +181,12 @@ def test_agrees_with_regressor_module(irb120, rng):
     q, v, a = rng.normal(size=(3, 6))
     np.testing.assert_allclose(ps.regressor(q, v, a), c.regressor(q, v, a), atol=1e-9)
     y = rng.normal(size=6)
-    np.testing.assert_allclose(ps.contracted_regressor(q, v, a, y), ps.regressor(q, v, a).T @ y, atol=1e-9)
+    # The stage kernel's W^T y from kinematics already computed (here by RNEA at (q, v, a)).
+    data = irb120.model.createData()
+    Jy = pin.computeJointJacobian(irb120.model, data, q, ps.last_joint).dot(y)
+    pin.rnea(irb120.model, data, q, v, a)
+    np.testing.assert_allclose(ps._contracted_regressor(Jy, irb120.model, data), ps.regressor(q, v, a).T @ y,
+                               atol=1e-9)
     G, b = ps.joint_map
     np.testing.assert_allclose(c.estimated_inertia(P).toDynamicParameters(), G @ theta + b, rtol=1e-12, atol=1e-15)
     f10 = AdaptiveComputedTorque(irb120, parameter_set="full10")
@@ -250,6 +255,50 @@ def test_saturation_slows_the_step():
     assert slow.rise_time > fast.rise_time
 
 
+def _scalar_rk4_step(J, kp, kd, ki, tau_max, duration, h, anti_windup=True):
+    """The step response written out on Python floats, one response at a time (the former implementation)."""
+    def torque(x):
+        e = 1.0 - x[0]
+        cmd = J * (kp * e - kd * x[1] + ki * x[2])
+        tau = min(max(cmd, -tau_max), tau_max)
+        return tau, (0.0 if (anti_windup and tau != cmd and e * cmd > 0.0) else e)
+
+    def f(x):
+        tau, rate = torque(x)
+        return np.array([x[1], tau / J, rate])
+
+    n = int(round(duration / h))
+    Y, T, x = np.zeros(n + 1), np.zeros(n + 1), np.zeros(3)
+    for k in range(n + 1):
+        Y[k], T[k] = x[0], torque(x)[0]
+        if k == n:
+            break
+        k1 = f(x)
+        k2 = f(x + 0.5 * h * k1)
+        k3 = f(x + 0.5 * h * k2)
+        k4 = f(x + h * k3)
+        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return Y, T
+
+
+def test_vectorized_step_responses_match_the_scalar_rk4():
+    # Table 5.2's inertias with Table 5.3's limits: joints 1-3 saturate at the step, 4-6 do not.
+    from irb120_adapt.control.tuning import step_responses
+
+    J = np.array(thesis.EFFECTIVE_INERTIA.inertia)
+    lim = np.array(thesis.TORQUE_LIMITS)
+    got = step_responses(J, 300.0, 30.0, 20.0, lim, duration=0.8, h=1e-3)
+    saturated = 0
+    for i, m in enumerate(got):
+        Y, T = _scalar_rk4_step(J[i], 300.0, 30.0, 20.0, lim[i], 0.8, 1e-3)
+        np.testing.assert_allclose(m.y, Y, rtol=0, atol=1e-13)
+        np.testing.assert_allclose(m.tau, T, rtol=1e-13, atol=1e-12)
+        one = step_response(J[i], 300.0, 30.0, 20.0, lim[i], duration=0.8, h=1e-3)
+        assert (one.overshoot, one.rise_time, one.settling_time) == (m.overshoot, m.rise_time, m.settling_time)
+        saturated += m.saturated_time > 0
+    assert 0 < saturated < len(got)  # both regimes covered
+
+
 def test_thesis_tuning_meets_table_5_1(irb120):
     rep = tuning_check(irb120, h=1e-3)
     assert rep.all_met
@@ -313,17 +362,26 @@ def test_stage_kernel_fallback_for_other_kinematics(irb120, rng):
                                    rtol=1e-8, atol=1e-12)
 
 
+@pytest.mark.parametrize("side", ["upper", "lower"])
 @pytest.mark.parametrize("parameter_set", ["thesis5", "full10"])
-def test_stage_kernel_keeps_the_stage_estimate_in_its_box(irb120, rng, parameter_set):
-    # simulate() no longer clips RK4 stage states: the kernel evaluates a stage's estimate clipped to the box.
+def test_stage_kernel_keeps_the_stage_estimate_in_its_box(irb120, rng, parameter_set, side):
+    # simulate() does not clip RK4 stage states: the kernel evaluates a stage's estimate clamped to the box.
+    # The lower side clamps the mass to Table 5.4's 0 kg, where the estimated inertia must still be built
+    # (pin.Inertia.FromDynamicParameters divides by the mass: NaN) and must match the reference evaluate().
     plant = irb120.with_payload(Payload.thesis("3kg"))
     c = AdaptiveComputedTorque(irb120, parameter_set=parameter_set)
     kernel = c.stage_kernel(plant.model)
     n = c.params.size
     q, qd, q_d, qd_d, qdd_d = rng.normal(size=(5, 6)) * 0.3
     P = c.initial.copy()
-    P[0] = c.bounds.upper[0] + 0.5  # outside: above the mass bound
-    P[-1] = c.bounds.lower[-1] - 0.01  # below the last bound
+    if side == "upper":
+        P[0] = c.bounds.upper[0] + 0.5  # outside: above the mass bound
+        P[-1] = c.bounds.lower[-1] - 0.01  # below the last bound
+    else:
+        assert c.bounds.lower[0] == 0.0
+        P[0] = -0.5  # outside: below the mass bound 0 kg
+        if parameter_set == "full10":
+            P[1:4] = 0.0  # a massless body has no first moment (else no rigid body at all)
     inside = np.clip(P, c.bounds.lower, c.bounds.upper)
     r = np.concatenate([q_d, qd_d, np.zeros(6 + n)])
     out, ref = np.empty(12 + 6 + n), np.empty(12 + 6 + n)
@@ -331,3 +389,11 @@ def test_stage_kernel_keeps_the_stage_estimate_in_its_box(irb120, rng, parameter
     t_in = kernel(np.concatenate([q, qd, np.zeros(6), inside]), r, qdd_d, ref)
     np.testing.assert_array_equal(t_out[1], t_in[1])
     np.testing.assert_array_equal(out, ref)
+    assert np.all(np.isfinite(out))
+    z = np.concatenate([np.zeros(6), inside])  # the reference implementation at the clamped estimate
+    ev = c.evaluate(q, qd, z, q_d, qd_d, qdd_d)
+    np.testing.assert_allclose(t_in[1], ev.tau_cmd, rtol=1e-10, atol=1e-10)
+    if side == "lower":  # (full10's upper case puts Izz at 0: D_hat is singular there, D_hat^-1 e1 ill-posed)
+        qdd = pin.aba(plant.model, plant.data, q, qd, ev.tau)
+        np.testing.assert_allclose(ref, np.concatenate([qd, qdd, c.derivative(ev, q, qd, qdd, z)]),
+                                   rtol=1e-8, atol=1e-12)

@@ -38,9 +38,29 @@ def test_reproduce_main_writes_everything(tmp_path, monkeypatch):
     assert (tmp_path / "playback_S1_3kg.html").read_text().lstrip().lower().startswith("<!doctype html")
 
 
-def test_reproduce_signature_matches_cli(tmp_path, monkeypatch):
-    import inspect
+def test_cli_reproduce_no_figures(tmp_path, monkeypatch, capsys):
+    # The real entry point: irb120-adapt's reproduce sub-command (report.add_reproduce_arguments / run_reproduce).
+    import irb120_adapt.scenarios as sc
+    from irb120_adapt.cli import main
 
-    sig = inspect.signature(report.reproduce)
-    assert list(sig.parameters)[:3] == ["out_dir", "progress", "figures"]
-    assert sig.parameters["out_dir"].default == "out"
+    orig = sc.run_scenario
+    monkeypatch.setattr(sc, "run_scenario", lambda *a, **k: orig(*a, **{**k, "cycles": 2}))
+    out = tmp_path / "repro"
+    assert main(["reproduce", "--out", str(out), "--no-figures", "--quiet"]) == 0
+    cap = capsys.readouterr()
+    assert "Tables 6.2 / 6.3" in cap.out and cap.err == ""  # tables on stdout, no progress with --quiet
+    doc = json.loads((out / "results.json").read_text())
+    assert len(doc["runs"]) == 6 and doc["figures"] == []
+    assert sorted(doc["playbacks"]) == sorted(p.name for p in out.iterdir() if p.suffix == ".npz")
+    assert not list(out.glob("*.png")) and not list(out.glob("*.html"))
+
+
+def test_cli_reproduce_help_lists_the_options(capsys):
+    import pytest
+
+    from irb120_adapt.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["reproduce", "--help"])
+    text = capsys.readouterr().out
+    assert "--no-figures" in text and "--out" in text and "--quiet" in text

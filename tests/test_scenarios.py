@@ -11,6 +11,9 @@ from irb120_adapt import InvalidParameter, UnknownName
 from irb120_adapt.control.adaptive import default_bounds
 from irb120_adapt.scenarios import run_scenario
 
+# The adaptive runs must resolve their adaptation loop: simulate's after-run warning is an error here.
+pytestmark = pytest.mark.filterwarnings("error:the adaptation loop:RuntimeWarning")
+
 
 @pytest.fixture(scope="module")
 def runs(irb120):
@@ -91,6 +94,20 @@ def test_adaptive_runs_report_excitation(runs):
         assert ex["loop_frequency_final"] > 0 and ex["omega_h"] < 2.0  # inside RK4's stability interval
 
 
+@pytest.mark.parametrize("payload,expected", [("1.5kg", 1.12), ("3kg", 1.47)])
+def test_s3_adaptation_loop_stays_clearly_inside_the_run_threshold(runs, payload, expected):
+    # The loop speeds up as the estimate moves (S3 3 kg: ~400 -> ~980 rad/s); at ADAPTIVE_STEP its peak over
+    # the run must keep a margin to the warning threshold, so that a small model change does not cross it.
+    from irb120_adapt.control.adaptive import ADAPTATION_RUN_FACTOR
+    from irb120_adapt.scenarios import ADAPTIVE_STEP
+
+    info = runs[("S3", payload)].result.info
+    assert runs[("S3", payload)].result.h == ADAPTIVE_STEP
+    assert info["adaptation_omega_h"] == pytest.approx(ADAPTIVE_STEP * info["adaptation_omega_max"])
+    assert info["adaptation_omega_h"] < 0.8 * ADAPTATION_RUN_FACTOR
+    assert info["adaptation_omega_h"] == pytest.approx(expected, rel=0.05)  # the figure in the docs
+
+
 def test_s3_reference_is_persistently_exciting(runs):
     # The 4-3-4 leg is driven forth and back over the whole run: the arm is never at rest for long.
     r = runs[("S3", "3kg")].result
@@ -109,3 +126,19 @@ def test_joint_cycles_at_many_is_at(irb120, rng):
             np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
     back = tr.at_many([4.0])[1][0]  # second leg runs backwards
     np.testing.assert_allclose(back, -default_joint_trajectory(irb120).at(2.0)[1], atol=1e-12)
+
+
+def test_s3_with_the_full10_set_runs_and_summarizes(irb120):
+    # full10 has no Tables 6.2 / 6.3 counterpart (other coordinates): the summary must not compare with them.
+    # Its faster adaptation loop needs h = 0.001 s (simulate rejects 0.002 s); two legs keep it short.
+    import json
+
+    from irb120_adapt.regressor import DYNAMIC_PARAMETER_NAMES
+
+    run = run_scenario("S3", "3kg", robot=irb120, cycles=2, h=0.001, parameter_set="full10")
+    est = run.summary["estimates"]
+    assert est["names"] == list(DYNAMIC_PARAMETER_NAMES) and len(est["final"]) == 10
+    assert "thesis_true" not in est and "error_vs_thesis_true" not in est and run.exact is None
+    assert abs(est["final"][0] - 3.844) / 3.844 < 0.05  # the mass is learned in these coordinates too
+    assert run.summary["cartesian_error"]["after"]["max"] < 0.1 * run.summary["cartesian_error"]["before"]["max"]
+    json.dumps(run.summary)  # JSON-ready

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from irb120_adapt import InvalidParameter, Payload, SimulationDiverged
+from irb120_adapt import InvalidInput, InvalidParameter, Payload, SimulationDiverged
 from irb120_adapt.control.adaptive import AdaptiveComputedTorque
 from irb120_adapt.control.pid import PIDComputedTorque, PIDGains
 from irb120_adapt.control.projection import Bounds
@@ -187,6 +187,7 @@ def test_step_check_before_and_after_the_run(irb120, plant3, s3_like):
     # Before the run the check sees the initial estimate; the loop speeds up as the estimate grows
     # toward the 3 kg composite, which the check after the run measures at the visited estimates.
     from irb120_adapt.control.adaptive import ADAPTATION_RUN_FACTOR
+    from irb120_adapt.scenarios import ADAPTIVE_STEP
     from irb120_adapt.simulation import STEP_CHECK_SAMPLES
 
     res = s3_like[0.002]
@@ -198,7 +199,8 @@ def test_step_check_before_and_after_the_run(irb120, plant3, s3_like):
     w_run = res.info["adaptation_omega_max"]
     assert w_run > 1.4 * w0  # not seen by the check before the run
     assert res.info["adaptation_omega_h"] == pytest.approx(0.002 * w_run)
-    assert res.info["adaptation_omega_h"] < ADAPTATION_RUN_FACTOR
+    assert res.info["adaptation_omega_h"] < 1.01 * ADAPTATION_RUN_FACTOR  # 2 ms: ~1.97, at the threshold
+    assert ADAPTIVE_STEP * w_run < 0.8 * ADAPTATION_RUN_FACTOR  # the scenarios' 1.5 ms: ~1.47, clearly inside
     exact = c.estimate_of(plant3)
     for key in (0.002, 0.001):  # resolved: the estimate converges the same way
         assert abs(s3_like[key].estimates[-1, 0] - s3_like[0.0005].estimates[-1, 0]) / exact[0] < 1e-4
@@ -206,8 +208,8 @@ def test_step_check_before_and_after_the_run(irb120, plant3, s3_like):
 
 def test_unresolved_adaptation_loop_warns_after_the_run(irb120, plant3):
     # h = 0.004 s passes a loosened check before the run (omega h 1.6 at the initial estimate) but the
-    # loop reaches omega h ~ 2.5 during it, where RK4 no longer resolves it: the estimate is biased and
-    # the check after the run says so.
+    # loop reaches omega h ~ 3.9 during it, where RK4 no longer resolves it: the estimate is biased
+    # (mass +10 %) and the check after the run says so.
     from irb120_adapt.scenarios import default_joint_trajectory, joint_cycles
 
     traj = joint_cycles(default_joint_trajectory(irb120), 2)
@@ -216,3 +218,124 @@ def test_unresolved_adaptation_loop_warns_after_the_run(irb120, plant3):
     with pytest.warns(RuntimeWarning, match="adaptation loop .* omega h = "):
         res = simulate(plant3, c, traj, h=0.004)
     assert res.info["adaptation_omega_h"] > c.adaptation_run_factor
+
+
+@pytest.mark.filterwarnings("error:the adaptation loop:RuntimeWarning")
+def test_adaptive_run_from_a_zero_mass_estimate(irb120, plant3):
+    # Table 5.4's lower mass bound (0 kg) is a valid initial estimate and reachable by the projection:
+    # the stage kernel must build the massless estimated link like the reference evaluate() does (it used
+    # to divide by the mass: NaN at t = 0.002 s). From 0 kg the loop speeds up fast (~1700 rad/s): h = 0.5 ms.
+    c = AdaptiveComputedTorque(irb120, initial=[0.0, 0.00254, 0.00131, 0.00125, -0.086])
+    res = simulate(plant3, c, quintic(), t_final=0.2, h=0.0005)
+    assert not res.diverged and np.all(np.isfinite(res.estimates))
+    assert res.estimates[0, 0] == 0.0 and res.estimates[-1, 0] > 0.0
+
+
+@pytest.mark.parametrize("t_final,h,steps", [(0.555, 0.01, "55.5"), (0.004, 0.01, "0.4")])
+def test_span_not_a_whole_number_of_steps_is_rejected(irb120, plant3, t_final, h, steps):
+    # It used to stop silently at 0.55 s, or record t = 0.01 s past t_final = 0.004 s.
+    with pytest.raises(InvalidParameter, match=rf"whole number of steps h = {h:g} s, got {steps} steps"):
+        simulate(plant3, PIDComputedTorque(irb120), quintic(), t_final=t_final, h=h)
+
+
+def test_span_ends_exactly_at_t_final(irb120, plant3):
+    res = simulate(plant3, PIDComputedTorque(irb120), quintic(), t_final=0.3, h=0.01)
+    assert len(res) == 31 and res.t[-1] == 0.3
+
+
+def test_unknown_integrator_is_rejected_up_front(irb120, plant3):
+    from irb120_adapt import UnknownName
+
+    with pytest.raises(UnknownName, match="unknown integrator 'rk5'.*rk4.*DOP853"):
+        simulate(plant3, PIDComputedTorque(irb120), quintic(), integrator="rk5")
+
+
+def test_input_errors_under_solve_ivp_keep_their_own_message(irb120, plant3):
+    # The package's own input errors are ValueErrors too: one raised inside solve_ivp (here by a reference
+    # that refuses the times off its 0.01 s grid, which only the integrator's stages ask for) must not be
+    # re-labelled as a bad integrator name.
+    base = quintic()
+
+    def ev(t: float):
+        if abs(t * 100.0 - round(t * 100.0)) > 1e-6:
+            raise InvalidInput(f"no reference between samples, t = {t!r}")
+        return base.at(t)
+
+    picky = Trajectory(base.t, base.q, base.qd, base.qdd, "picky", evaluator=ev)
+    with pytest.raises(InvalidInput, match="no reference between samples") as info:
+        simulate(plant3, PIDComputedTorque(irb120), picky, integrator="DOP853")
+    assert "integrator" not in str(info.value)
+    with pytest.raises(InvalidParameter, match="whole number of steps"):
+        simulate(plant3, PIDComputedTorque(irb120), quintic(), t_final=0.555, integrator="RK45")
+
+
+@pytest.mark.parametrize("name", ["max_error", "max_speed_factor"])
+@pytest.mark.parametrize("value", [0.0, -1.0, float("nan")])
+def test_runaway_limits_must_be_positive(irb120, plant3, name, value):
+    with pytest.raises(InvalidParameter, match=rf"{name} must be > 0"):
+        simulate(plant3, PIDComputedTorque(irb120), quintic(), **{name: value})
+
+
+class _ZeroTorque:
+    """A passive 'controller': zero torque, no state (the simulate Controller protocol, nothing more)."""
+
+    def __init__(self, nv: int) -> None:
+        self.nv = nv
+        self.state_size = 0
+
+    def initial_state(self) -> np.ndarray:
+        return np.zeros(0)
+
+    def state_bounds(self) -> None:
+        return None
+
+    def estimate(self, z: np.ndarray) -> np.ndarray:
+        return np.zeros(0)
+
+    def max_step(self) -> float:
+        return np.inf
+
+    def stage_kernel(self, plant_model):
+        from irb120_adapt.control._kernel import StageKernel
+
+        data = plant_model.createData()
+        nv, zero = self.nv, np.zeros(self.nv)
+
+        def prepare(R: np.ndarray, A: np.ndarray) -> np.ndarray:
+            return np.zeros((R.shape[0], 0))
+
+        def run(x: np.ndarray, c: np.ndarray, dx: np.ndarray):
+            dx[:nv] = x[nv:]
+            dx[nv:] = pin.aba(plant_model, data, x[:nv], x[nv:], zero)
+            return zero, zero
+
+        return StageKernel(prepare, run)
+
+
+@pytest.mark.parametrize("gravity", [False, True])
+def test_passive_simulation_conserves_energy_to_rk4_order(plant3, gravity):
+    # Zero torque: the plant integration alone. Its total energy (kinetic, plus potential with gravity) is
+    # conserved by the dynamics, so its drift is RK4's global error: halving h divides it by ~2^4 = 16.
+    from dataclasses import replace
+
+    model = pin.Model(plant3.model)
+    if not gravity:
+        model.gravity.linear = np.zeros(3)
+    plant = replace(plant3, model=model, data=model.createData())
+    data = model.createData()
+    qd0 = np.array([1.0, -0.8, 0.9, 2.0, -1.5, 3.0])  # a tumbling arm, no reference to follow
+
+    def energy(q: np.ndarray, v: np.ndarray) -> float:
+        return pin.computeKineticEnergy(model, data, q, v) + pin.computePotentialEnergy(model, data, q)
+
+    drift = {}
+    for h in (0.004, 0.002):
+        res = simulate(plant, _ZeroTorque(6), quintic(), t_final=1.0, h=h, qd0=qd0, max_error=np.inf,
+                       max_speed_factor=np.inf)
+        assert not np.any(res.tau) and res.t[-1] == 1.0
+        E = np.array([energy(q, v) for q, v in zip(res.q, res.qd, strict=True)])
+        drift[h] = np.abs(E - E[0]).max()
+        assert np.ptp(res.q, axis=0).min() > 0.1  # it did move
+    ratio = drift[0.004] / drift[0.002]
+    assert drift[0.002] < 1e-4 * abs(energy(Q0, qd0))  # and small (gravity: the arm falls and spins up)
+    assert 12.0 < ratio < 20.0, (drift, ratio)

@@ -23,7 +23,7 @@ from .adaptive import (
 )
 from .pid import Evaluation, PIDComputedTorque, PIDGains, check_routh, error_dynamics_roots
 from .projection import Bounds, limit_increment, project_update
-from .tuning import StepMetrics, TuningReport, effective_inertia, step_response, tuning_check
+from .tuning import StepMetrics, TuningReport, effective_inertia, step_response, step_responses, tuning_check
 
 __all__ = [
     "PIDGains",
@@ -45,6 +45,7 @@ __all__ = [
     "StepMetrics",
     "TuningReport",
     "step_response",
+    "step_responses",
     "effective_inertia",
     "tuning_check",
 ]

@@ -17,15 +17,17 @@ possible (tests/test_control.py checks it against the reference implementation):
   ``pin.rnea`` on a private model copy whose last inertia holds the estimate
   (written once per stage from the parameter set's constant affine map
   ``pi = G theta + b``, :attr:`~irb120_adapt.regressor.ParameterSet.joint_map`);
-- saturation and anti-windup are tested on six Python floats;
+- saturation and anti-windup are :func:`._saturation.saturate` (on six Python floats), the rule
+  the reference implementation uses too;
 - ``D_hat^-1 e1`` (eq. 5.41) is ``pin.crba`` and Pinocchio's sparse Cholesky on
   the same copy (faster than ``pin.computeMinverse`` and than ABA, and exact);
 - ``W_theta^T D_hat^-1 e1`` needs the last body's regressor at the *plant's*
   acceleration. When the plant has the controller's kinematics (same tree,
   placements and gravity: it differs only in its inertias, as with a payload),
   the plant's ``pin.aba`` has already computed that body's velocity and
-  acceleration, so ``W_theta^T y = G^T Y_b^T (J y)`` costs the body regressor
-  (``pin.jointBodyRegressor`` on the plant's data) and the body Jacobian
+  acceleration, so ``W_theta^T y = G^T Y_b^T (J y)``
+  (:meth:`~irb120_adapt.regressor.ParameterSet._contracted_regressor`) costs the
+  body regressor on the plant's data and the body Jacobian
   (``pin.getJointJacobian`` after the world-convention CRBA). Otherwise it is
   the last joint's ten columns of ``pin.computeJointTorqueRegressor``;
 - the map ``dtheta/dP`` (``thesis5``), Gamma, the projection of the update
@@ -36,11 +38,13 @@ possible (tests/test_control.py checks it against the reference implementation):
 from __future__ import annotations
 
 from collections.abc import Callable
-from operator import gt
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
+
+from ..regressor import _inertia_from_parameters
+from ._saturation import saturate
 
 if TYPE_CHECKING:
     from .adaptive import AdaptiveComputedTorque
@@ -96,9 +100,9 @@ def _prepare_and_gains(ctrl: PIDComputedTorque, size: int, psi: np.ndarray | Non
     return prepare, K
 
 
-def _saturation(ctrl: PIDComputedTorque) -> tuple[bool, list[float], np.ndarray, np.ndarray]:
+def _saturation(ctrl: PIDComputedTorque) -> tuple[bool, list[float]]:
     hi = ctrl.tau_max
-    return bool(np.isfinite(hi).any()), hi.tolist(), -hi, hi
+    return bool(np.isfinite(hi).any()), hi.tolist()
 
 
 def pid_kernel(ctrl: PIDComputedTorque, plant_model: Any) -> StageKernel:
@@ -110,19 +114,15 @@ def pid_kernel(ctrl: PIDComputedTorque, plant_model: Any) -> StageKernel:
     pm = pin.Model(plant_model)
     pd = pm.createData()
     prepare, K = _prepare_and_gains(ctrl, size, None)
-    saturable, hl, lo, hi = _saturation(ctrl)
+    saturable, hl = _saturation(ctrl)
     aw = ctrl.anti_windup
     sq, sv, si = slice(0, nv), slice(nv, 2 * nv), slice(2 * nv, 3 * nv)
 
     def run(x: np.ndarray, c: np.ndarray, dx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         out = c - K.dot(x)  # [qdd_d + Kd ed + Kp e + Ki int e, e]
         q, qd = x[sq], x[sv]
-        tau = tau_cmd = pin.rnea(cm, cd, q, qd, out[sq])
-        e = out[sv]
-        if saturable and any(map(gt, map(abs, tau_cmd.tolist()), hl)):  # |tau_i| > limit_i, on floats
-            tau = np.minimum(np.maximum(tau_cmd, lo), hi)
-            if aw:
-                e = np.where((tau != tau_cmd) & (e * tau_cmd > 0.0), 0.0, e)
+        tau_cmd = pin.rnea(cm, cd, q, qd, out[sq])
+        tau, e = saturate(tau_cmd, out[sv], hl, aw) if saturable else (tau_cmd, out[sv])
         dx[sq] = qd
         dx[sv] = pin.aba(pm, pd, q, qd, tau)
         dx[si] = e
@@ -159,11 +159,11 @@ def adaptive_kernel(ctrl: AdaptiveComputedTorque, plant_model: Any) -> StageKern
     ym = pin.Model(ctrl.robot.model)
     yd = ym.createData()
     prepare, K = _prepare_and_gains(ctrl, size, ctrl.psi)
-    saturable, hl, lo, hi = _saturation(ctrl)
+    saturable, hl = _saturation(ctrl)
     aw = ctrl.anti_windup
     G, b = par.joint_map
     Ba = np.ascontiguousarray(np.column_stack([G, b]))  # last body's parameters (joint frame) = Ba @ [theta, 1]
-    GT = np.ascontiguousarray(G)
+    contract = par._contracted_regressor  # W_theta^T y from the plant's ABA kinematics
     YB = np.zeros((10 * (cm.njoints - 1), npar))  # full regressor -> W_theta (fallback)
     YB[10 * (j - 1): 10 * j] = G
     gam = ctrl.gamma
@@ -173,7 +173,7 @@ def adaptive_kernel(ctrl: AdaptiveComputedTorque, plant_model: Any) -> StageKern
     rng = range(npar)
     sq, sv, si, sp = slice(0, nv), slice(nv, 2 * nv), slice(2 * nv, 3 * nv), slice(3 * nv, size)
     WORLD, LOCAL = pin.Convention.WORLD, pin.LOCAL
-    from_parameters = pin.Inertia.FromDynamicParameters
+    from_parameters = _inertia_from_parameters  # also m = 0 (Table 5.4's lower bound)
     inertias = cm.inertias
 
     def run(x: np.ndarray, c: np.ndarray, dx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -192,12 +192,8 @@ def adaptive_kernel(ctrl: AdaptiveComputedTorque, plant_model: Any) -> StageKern
         inertias[j] = from_parameters(Ba.dot(th))
         out = c - K.dot(x)  # [qdd_d + Kd ed + Kp e + Ki int e, e, e1]
         q, qd = x[sq], x[sv]
-        tau = tau_cmd = pin.rnea(cm, cd, q, qd, out[sq])
-        e = out[sv]
-        if saturable and any(map(gt, map(abs, tau_cmd.tolist()), hl)):  # |tau_i| > limit_i, on floats
-            tau = np.minimum(np.maximum(tau_cmd, lo), hi)
-            if aw:
-                e = np.where((tau != tau_cmd) & (e * tau_cmd > 0.0), 0.0, e)
+        tau_cmd = pin.rnea(cm, cd, q, qd, out[sq])
+        tau, e = saturate(tau_cmd, out[sv], hl, aw) if saturable else (tau_cmd, out[sv])
         qdd = pin.aba(pm, pd, q, qd, tau)
         dx[sq] = qd
         dx[sv] = qdd
@@ -206,7 +202,7 @@ def adaptive_kernel(ctrl: AdaptiveComputedTorque, plant_model: Any) -> StageKern
         pin.cholesky.decompose(cm, cd)
         y = pin.cholesky.solve(cm, cd, out[si])  # D_hat^-1 e1
         if fused:  # W_theta^T y = G^T Y_b(plant's v, a)^T (J y)
-            w = pin.getJointJacobian(cm, cd, j, LOCAL).dot(y).dot(pin.jointBodyRegressor(pm, pd, j)).dot(GT).tolist()
+            w = contract(pin.getJointJacobian(cm, cd, j, LOCAL).dot(y), pm, pd).tolist()
         else:
             w = y.dot(pin.computeJointTorqueRegressor(ym, yd, q, qd, qdd)).dot(YB).tolist()
         if physical:  # J(P)^T w, J = dtheta/dP (ParameterSet.physical_jacobian)

@@ -18,6 +18,16 @@ positive real, which holds iff ``0 < psi < kd``)::
 
     P_hat' = Gamma W_P^T D_hat^-1 e1,      W_P = dtau/dP = W_theta dtheta/dP
 
+**What the SPR check does and does not guarantee.** :func:`check_spr` tests the
+thesis's condition, ``0 < psi < kd``, i.e. that the map of the *PD* error
+loop is SPR. With the integral term (``Ki != 0``, eq. 5.18's Ki = 20) the map
+from ``D_hat^-1 W theta~`` to e1 is ``s (s + psi) / (s^3 + kd s^2 + kp s + ki)``,
+which has a zero at s = 0 and so is *not* SPR (its real part vanishes at
+w = 0): the Lyapunov argument of Craig, Hsu & Sastry does not carry over to
+the PID law as stated. The check is the thesis's design heuristic, not a
+stability proof; boundedness here rests on the projection (:mod:`.projection`)
+and is verified by simulation (S3, S4).
+
 **Parameters adapted.** The estimate is kept in the thesis's physical
 coordinates P (``thesis5``: ``[m6, I6xx, I6yy, I6zz, r6z]``, moments about
 the centre of mass in D-H frame 6 axes, eq. 5.27), with the thesis's Gamma
@@ -27,7 +37,10 @@ linear in it (not r6z); here ``W_P = W_theta J(P_hat)`` is exact: theta =
 ``[m, m r6z, I6xx + m r6z^2, I6yy + m r6z^2, I6zz]`` (moments about the frame 6
 origin) and ``J = dtheta/dP`` is analytic. Equivalently the linear
 parameters move by ``theta_hat' = J Gamma J^T W_theta^T D_hat^-1 e1``: a
-gradient law in theta with the (positive-definite) gain ``J Gamma J^T``.
+gradient law in theta with the gain ``J Gamma J^T``, positive definite for
+m6 > 0 but singular at m6 = 0 (Table 5.4's lower bound: J's column of r6z,
+``[0, m, 2 m r6z, 2 m r6z, 0]``, vanishes, so r6z cannot move while the mass
+estimate is 0).
 ``full10`` adapts the 10 standard parameters ``[m, m c, I_origin]`` of the last
 link (payload-frame axes, about its origin): there theta = P, J = I.
 The maps theta(P), J(P), theta of a robot, the last body's inertia and W_theta
@@ -73,6 +86,10 @@ def check_spr(psi: np.ndarray, kp: np.ndarray, kd: np.ndarray) -> None:
 
     ``Re G(jw) = (psi kp + (kd - psi) w^2) / |.|^2`` is positive for all w, and
     ``w^2 Re G(jw)`` stays positive as w grows, iff ``kp, kd > 0`` and ``0 < psi < kd``.
+
+    This is the thesis's condition on the PD error loop. With Ki != 0 the error map
+    ``s (s + psi) / (s^3 + kd s^2 + kp s + ki)`` is not SPR (zero at s = 0), so for the PID
+    law the check is a heuristic, not a guarantee (see the module docstring).
     """
     for i, (s, p, d) in enumerate(zip(psi, kp, kd, strict=True)):
         if not (s > 0.0 and p > 0.0 and s < d):
@@ -117,20 +134,25 @@ MOMENT_FLOOR = 1e-4
 
 #: Largest omega h accepted for the adaptation loop before a run (omega:
 #: :meth:`AdaptiveComputedTorque.adaptation_frequency` at the initial estimate, the largest over
-#: :data:`irb120_adapt.simulation.STEP_CHECK_SAMPLES` reference samples). RK4 is *stable* on the imaginary
-#: axis up to |lambda h| = 2.83 but not *accurate* there. With the thesis's Gamma the loop runs at ~400 rad/s
-#: at the nominal estimate and speeds up as the estimate grows (~510 / ~630 rad/s at the 1.5 / 3 kg
-#: composites). Measured on S3 3 kg (two legs, 6 s; tests/test_simulation.py checks h = 0.002 against
-#: h = 0.001): h = 0.002 s (omega h 0.8 at the start, 1.26 at the composite) and h = 0.003 s (1.2 / 1.9)
-#: agree with h = 0.0005 s to < 0.001 % in the final mass and < 0.001 mm in r6z; h = 0.004 s (1.6 / 2.5) is
-#: off by +11 % in mass and -14 mm in r6z. So 1.0 at the start leaves a margin of 1.5-2 on the frequency's
-#: growth; :data:`ADAPTATION_RUN_FACTOR` checks the growth after the run.
+#: :data:`irb120_adapt.simulation.STEP_CHECK_SAMPLES` reference samples). RK4's stability region reaches
+#: |lambda h| = 2.785 on the negative real axis and 2.83 on the imaginary axis; inside it RK4 is stable but
+#: only accurate well below. With the thesis's Gamma the loop runs at ~400 rad/s at the nominal estimate and
+#: speeds up as the estimate moves: on S3 (30 s) the largest frequency along the reference at the visited
+#: estimates is ~750 / ~980 rad/s for 1.5 / 3 kg (at the final 3 kg estimate ~750 rad/s), a growth of up to
+#: 2.45 over the start. Measured on S3 3 kg (30 s and two legs, final estimates against h = 0.0005 s):
+#: h = 0.001-0.003 s (omega h at the run's peak 0.98-2.95) agree to < 0.001 % in mass and < 0.001 mm in r6z;
+#: h = 0.004 s (peak 3.9) is off by +5 to +10 % in mass and -9 to -16 mm in r6z. This check is necessary,
+#: not sufficient: 1.0 at the start can grow to ~2.5 during a run, which :data:`ADAPTATION_RUN_FACTOR`
+#: checks after it.
 ADAPTATION_STEP_FACTOR = 1.0
 
 #: Largest omega h the adaptation loop may reach *during* a run: along the reference at the estimates the
 #: run visited (checked after the run by :func:`irb120_adapt.simulation.simulate`, which warns beyond it and
-#: records it in ``SimResult.info``): below the 2.5 where h = 0.004 s failed above, and below RK4's
-#: stability limit 2.83.
+#: records it in ``SimResult.info["adaptation_omega_h"]``). 2.0 keeps a margin of ~1.4 to RK4's stability
+#: limits (2.785 real axis, 2.83 imaginary axis) and of ~1.5 to the last step measured accurate (omega h 2.95
+#: at h = 0.003 s, above) and ~2 to the first one measured wrong (3.9 at h = 0.004 s). The scenarios' step
+#: (:data:`irb120_adapt.scenarios.ADAPTIVE_STEP` = 1.5 ms) puts S3 3 kg's peak at ~1.47, a further margin of
+#: ~1.35 on the frequency.
 ADAPTATION_RUN_FACTOR = 2.0
 
 #: Safety factor applied to an exact composite value that lies outside Table 5.4.

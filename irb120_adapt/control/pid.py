@@ -11,7 +11,9 @@ Routh (eq. 5.16-5.17) iff ``kd > 0, kp > 0, ki >= 0, ki < kd kp`` (``ki = 0``
 is the PD limit). The commanded torque is saturated at the actuator limits
 (Table 5.3); the integral of joint i stops ("conditional integration",
 clamping anti-windup) while its torque is saturated and its error drives it
-further into saturation, so the integral cannot wind up (ch. 5.3).
+further into saturation, so the integral cannot wind up (ch. 5.3). The rule
+is :func:`._saturation.saturate`, shared with the simulator's stage kernels
+and the tuning check.
 
 For RK4 the integral is part of the integrated state: :meth:`PIDComputedTorque.evaluate`
 and :meth:`PIDComputedTorque.derivative` are pure functions of the state that
@@ -32,6 +34,7 @@ from .._validation import as_vector
 from ..exceptions import InvalidParameter
 from ._kernel import StageKernel, pid_kernel
 from ._model import ModelEvaluator
+from ._saturation import saturate
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -183,7 +186,6 @@ class PIDComputedTorque:
         if self.tau_max.shape != (self.nv,) or np.any(np.isnan(self.tau_max)) or np.any(self.tau_max <= 0):
             raise InvalidParameter(f"tau_max must be {self.nv} positive limits [N m], got {self.tau_max.tolist()}")
         self.anti_windup = bool(anti_windup)
-        self._neg_tau_max = -self.tau_max
         self._ev = ModelEvaluator(model_robot.model, model_robot.last_joint)
         self._z = self.initial_state()
 
@@ -204,13 +206,10 @@ class PIDComputedTorque:
         ed = qd_d - qd
         v = qdd_d + g.kd * ed + g.kp * e + g.ki * integral  # eq. 5.12's bracket
         tau_cmd = ev.inverse_dynamics(q, qd, v)
-        tau = np.minimum(np.maximum(tau_cmd, self._neg_tau_max), self.tau_max)
-        saturated = tau != tau_cmd
-        rate = e
-        if self.anti_windup and saturated.any():
-            # Clamping: freeze the integral where the error pushes the torque further past the limit.
-            rate = np.where(saturated & (e * tau_cmd > 0.0), 0.0, e)
-        return Evaluation(tau, tau_cmd, saturated, e, ed, rate)
+        tau, rate = saturate(tau_cmd, e, self.tau_max.tolist(), self.anti_windup)  # clamping anti-windup
+        if tau is tau_cmd:
+            tau = tau_cmd.copy()
+        return Evaluation(tau, tau_cmd, tau != tau_cmd, e, ed, rate)
 
     def evaluate(self, q: np.ndarray, qd: np.ndarray, z: np.ndarray,
                  q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray) -> Evaluation:

@@ -7,13 +7,33 @@ The adaptation law ``p_dot = u`` is replaced by its projection (Ioannou & Sun,
     p_dot_i = u_i    otherwise
 
 i.e. the component of the update that points out of an active bound is
-removed; the estimate never leaves the box ``[lower, upper]`` in continuous
-time. A fixed-step integrator may still carry a stage or a step across a
-bound that becomes active *inside* the step; :func:`limit_increment` then
-stops that coordinate of the increment at the bound, which is exactly what
-the projected ODE does once the bound becomes active (the coordinate stays
-on it). This is not clipping after the fact: the integrated law itself is
-projected, and nothing outside the box is ever stored or used.
+removed; the solution of this projected ODE never leaves the box
+``[lower, upper]``. A fixed-step integrator only approximates it, and what the
+code does at each level is:
+
+- **Inside an RK4 step** the stage states ``x + c h k`` are formed without any
+  clipping, so a stage's estimate may lie outside the box when a bound becomes
+  active within the step. The stage kernel (:mod:`._kernel`) clamps *its copy*
+  of the stage estimate to the box before using it, and evaluates the
+  projected update (:func:`project_update`) at that clamped estimate. The
+  stages therefore evaluate the right-hand side ``f(clamp(p))`` of the
+  projected ODE continued outside the box by its value on the boundary: an
+  extension that agrees with the projected ODE wherever that is defined.
+- **After each step** the simulator clips the new step state to the box
+  (coordinate-wise, the Euclidean projection onto a box); the discrete
+  :meth:`~.adaptive.AdaptiveComputedTorque.advance` does the same with
+  :func:`limit_increment`, which is ``clip(p + dp)``.
+
+Why this is consistent: where no bound is active, neither operation changes
+anything and RK4 integrates the projected ODE with its order. Where a
+coordinate reaches its bound within a step, the exact solution stays on the
+bound from then on (its update points outward), and clipping the step's
+result puts it there; the error is confined to the steps where a bound
+switches, where the right-hand side is discontinuous and no integrator keeps
+its order anyway. So this is clipping of the step states, applied after the
+projected law has been integrated, not instead of it: every recorded (stored)
+estimate lies inside the box, and no estimate outside it is ever used to build
+a model, only transient stage states are outside.
 """
 
 from __future__ import annotations
@@ -97,11 +117,12 @@ def project_update(p: np.ndarray, u: np.ndarray, lower: np.ndarray, upper: np.nd
 
 
 def limit_increment(p: np.ndarray, dp: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """p + dp with each coordinate's increment stopped where it reaches its bound.
+    """p + dp with each coordinate's increment stopped where it reaches its bound: ``clip(p + dp)``.
 
-    Used for the RK4 stage states and step: a coordinate whose bound becomes
-    active within the step moves only up to the bound (the projected ODE then
-    holds it there). ``p`` must already lie in the box.
+    Used by the discrete :meth:`~.adaptive.AdaptiveComputedTorque.advance`: a coordinate whose bound
+    becomes active within the step moves only up to the bound (the projected ODE then holds it
+    there). The simulator clips its RK4 step states the same way (see the module docstring).
+    ``p`` must already lie in the box.
     """
     new = p + dp
     if (new > upper).any() or (new < lower).any():

@@ -10,8 +10,10 @@ anti-windup. Without saturation the response is independent of ``J_i``
 (the computed torque cancels it); with saturation a larger inertia is
 slower, which is why the worst configuration matters.
 
-The response is integrated with RK4 (eq. 3.19-3.26) and measured against
-Table 5.1: overshoot, 10-90 % rise time, peak time and 2 % settling time.
+The response is integrated with RK4 (eq. 3.19-3.26; all joints' responses in
+one vectorized loop, :func:`step_responses`) and measured against Table 5.1:
+overshoot, 10-90 % rise time, peak time and 2 % settling time. The saturation
+(and anti-windup) rule is the controllers' own, :func:`._saturation.saturate`.
 """
 
 from __future__ import annotations
@@ -20,16 +22,18 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from .. import thesis
 from ..exceptions import InvalidParameter
+from ._saturation import saturate
 from .pid import PIDGains
 
 if TYPE_CHECKING:
     from ..robot import Robot
 
-__all__ = ["StepMetrics", "step_response", "effective_inertia", "TuningReport", "tuning_check"]
+__all__ = ["StepMetrics", "step_response", "step_responses", "effective_inertia", "TuningReport", "tuning_check"]
 
 
 @dataclass(frozen=True)
@@ -77,41 +81,70 @@ def step_response(inertia: float, kp: float, kd: float, ki: float, tau_max: floa
         step: Step height [rad].
         anti_windup: Clamp the integral while saturated.
     """
-    if not (np.isfinite(inertia) and inertia > 0.0):
-        raise InvalidParameter(f"effective inertia must be > 0 kg m^2, got {inertia!r}")
+    return step_responses([inertia], [kp], [kd], [ki], [tau_max], duration, h, step, anti_windup)[0]
+
+
+def step_responses(inertia: npt.ArrayLike, kp: npt.ArrayLike, kd: npt.ArrayLike, ki: npt.ArrayLike,
+                   tau_max: npt.ArrayLike = np.inf, duration: float = 2.0, h: float = 1e-4, step: float = 1.0,
+                   anti_windup: bool = True) -> list[StepMetrics]:
+    """:func:`step_response` of n decoupled joints at once (one RK4 over (3, n) arrays).
+
+    The saturation makes each response nonlinear (no closed form while a torque is at its limit:
+    Table 5.2's heavy joints saturate at the step), so each is integrated with RK4; the n
+    independent responses share the loop. The arithmetic per response is that of a scalar RK4,
+    so the results do not depend on which responses are integrated together.
+
+    Args:
+        inertia: Effective inertias J [kg m^2], (n,), > 0.
+        kp, kd, ki: Gains, (n,) or scalars (Routh-checked).
+        tau_max: Torque limits [N m], (n,) or a scalar (inf: none).
+        duration, h, step, anti_windup: As :func:`step_response`.
+    """
+    J = np.atleast_1d(np.asarray(inertia, dtype=float))
+    n_resp = J.size
+    if J.ndim != 1 or n_resp == 0 or not np.all(np.isfinite(J) & (J > 0.0)):
+        raise InvalidParameter(f"effective inertia must be > 0 kg m^2, got {np.asarray(inertia).tolist()!r}")
     if not (np.isfinite(h) and 0.0 < h <= duration):
         raise InvalidParameter(f"h must be in (0, {duration:g}] s, got {h!r}")
-    PIDGains.create(1, kp, kd, ki)  # Routh check
-    J, r = float(inertia), float(step)
+    try:
+        P, D, I, L = (np.broadcast_to(np.asarray(a, dtype=float), J.shape).copy() for a in (kp, kd, ki, tau_max))
+    except ValueError as exc:
+        raise InvalidParameter(f"gains and limits must be scalars or {n_resp} values: {exc}") from exc
+    if np.any(np.isnan(L)) or np.any(L <= 0.0):
+        raise InvalidParameter(f"torque limits must be > 0 N m, got {L.tolist()}")
+    PIDGains.create(n_resp, P, D, I)  # Routh check
+    r = float(step)
+    limits = L.tolist()
+    aw = bool(anti_windup)
 
-    def torque(x: np.ndarray) -> tuple[float, float]:
+    def f(x: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """dx/dt of x = [theta, theta', int e] (3, n) into ``out``; returns the applied torque."""
         e = r - x[0]
-        cmd = J * (kp * e - kd * x[1] + ki * x[2])
-        tau = min(max(cmd, -tau_max), tau_max)
-        rate = 0.0 if (anti_windup and tau != cmd and e * cmd > 0.0) else e
-        return tau, rate
-
-    def f(x: np.ndarray) -> np.ndarray:
-        tau, rate = torque(x)
-        return np.array([x[1], tau / J, rate])
+        tau, rate = saturate(J * (P * e - D * x[1] + I * x[2]), e, limits, aw)
+        out[0] = x[1]
+        out[1] = tau / J
+        out[2] = rate
+        return tau
 
     n = int(round(duration / h))
     t = np.arange(n + 1) * h
-    X = np.zeros((n + 1, 3))
-    T = np.zeros(n + 1)
-    x = np.zeros(3)
+    Y = np.zeros((n + 1, n_resp))
+    T = np.zeros((n + 1, n_resp))
+    x = np.zeros((3, n_resp))
+    K = np.empty((4, 3, n_resp))
+    k1, k2, k3, k4 = K
+    hh, h6 = 0.5 * h, h / 6.0
     for k in range(n + 1):
-        X[k] = x
-        T[k] = torque(x)[0]
+        Y[k] = x[0]
+        T[k] = f(x, k1)
         if k == n:
             break
-        k1 = f(x)
-        k2 = f(x + 0.5 * h * k1)
-        k3 = f(x + 0.5 * h * k2)
-        k4 = f(x + h * k3)
-        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    y = X[:, 0] / r
-    return _metrics(t, y, T, J, tau_max, h)
+        f(x + hh * k1, k2)
+        f(x + hh * k2, k3)
+        f(x + h * k3, k4)
+        x = x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    Y /= r
+    return [_metrics(t, Y[:, i].copy(), T[:, i].copy(), float(J[i]), float(L[i]), h) for i in range(n_resp)]
 
 
 def _metrics(t: np.ndarray, y: np.ndarray, tau: np.ndarray, J: float, tau_max: float, h: float) -> StepMetrics:
@@ -211,8 +244,10 @@ def tuning_check(robot: Robot, gains: PIDGains | None = None, payload_robot: Rob
         inertias.append(val)
         qs.append(q)
     masses = np.array([sum(pr.model.inertias[j].mass for j in range(i + 1, pr.model.njoints)) for i in range(robot.nv)])
-    lim = robot.tau_max
-    table_ = tuple(step_response(J, g.kp[i], g.kd[i], g.ki[i], lim[i], duration, h)
-                   for i, J in enumerate(thesis.EFFECTIVE_INERTIA.inertia[: robot.nv]))
-    model_ = tuple(step_response(J, g.kp[i], g.kd[i], g.ki[i], lim[i], duration, h) for i, J in enumerate(inertias))
-    return TuningReport(table_, model_, np.array(inertias), masses, np.array(qs), thesis.STEP_REQUIREMENTS)
+    nv = robot.nv
+    table_inertia = np.asarray(thesis.EFFECTIVE_INERTIA.inertia[:nv], dtype=float)
+    tile = np.concatenate  # the 2 nv responses (Table 5.2's inertias, then the model's) in one RK4 run
+    res = step_responses(tile([table_inertia, inertias]), tile([g.kp, g.kp]), tile([g.kd, g.kd]),
+                         tile([g.ki, g.ki]), tile([robot.tau_max, robot.tau_max]), duration, h)
+    return TuningReport(tuple(res[:nv]), tuple(res[nv:]), np.array(inertias), masses, np.array(qs),
+                        thesis.STEP_REQUIREMENTS)
