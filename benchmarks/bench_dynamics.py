@@ -414,7 +414,7 @@ def _finite_regressor_le_pipeline(
         for value in (1.0, 0.0):
             pk = p.copy()
             pk[k] = value
-            I_F = pin.Inertia(pk[0], np.array([0.0, 0.0, pk[4]]), np.diag(pk[1:4]))
+            I_F = rg._physical_inertia(ps.name, pk)  # the same link the analytic set builds
             arm_k = _with_last(arm, le.pseudo_inertia(I_F))
             taus.append(s * le.le_torque(arm_k, th, thd, thdd, faithful=True))
         W[:, k] = taus[0] - taus[1]
